@@ -1,0 +1,1 @@
+"""Dataset adapters: files on disk to sequences (meta, gt, detections, frames)."""

@@ -1,0 +1,140 @@
+"""Readers and writer for MOTChallenge text files: ground truth, detections, tracker outputs.
+
+Column layouts (see shared/docs/conventions.md):
+- gt, 9 columns (MOT16/17/20): frame, id, x, y, w, h, conf, class, visibility
+- gt, 10 columns (MOT15):      frame, id, x, y, w, h, conf, wx, wy, wz (no class)
+- det, 7 to 11 columns:        frame, -1, x, y, w, h, score[, ...]; a class id, if any, in column 8
+- tracker output, 6 to 10:     frame, id, x, y, w, h[, conf, ...]
+Every check failure raises DataError naming the file and line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .boxes import Boxes
+from .textio import DataError, Table, read_table
+
+GT_COLUMNS = (9, 10)
+DET_COLUMNS = (7, 11)
+RESULT_COLUMNS = (6, 10)
+
+
+def _first(mask: np.ndarray) -> int | None:
+    hits = np.flatnonzero(mask)
+    return int(hits[0]) if len(hits) else None
+
+
+def _check_integer(table: Table, column: int, name: str, minimum: int | None) -> np.ndarray:
+    values = table.values[:, column]
+    row = _first(values != np.round(values))
+    if row is not None:
+        raise table.error(row, f"{name} {values[row]:g} is not an integer")
+    if minimum is not None:
+        row = _first(values < minimum)
+        if row is not None:
+            raise table.error(row, f"{name} {values[row]:g} is below {minimum}")
+    return values.astype(np.int64)
+
+
+def _check_frames(table: Table, frames: np.ndarray, length: int | None) -> None:
+    if length is not None:
+        row = _first(frames > length)
+        if row is not None:
+            raise table.error(row, f"frame {frames[row]} is past the sequence's last frame {length}")
+
+
+def _check_sizes(table: Table) -> None:
+    w, h = table.values[:, 4], table.values[:, 5]
+    row = _first((w <= 0) | (h <= 0))
+    if row is not None:
+        raise table.error(row, f"box width and height must be positive, found w={w[row]:g} h={h[row]:g}")
+
+
+def check_unique_ids(table: Table, frames: np.ndarray, ids: np.ndarray, what: str) -> None:
+    """Raise naming both lines if an id appears twice in one frame (TrackEval refuses it too)."""
+    if len(frames) < 2:
+        return
+    order = np.lexsort((np.arange(len(ids)), ids, frames))
+    same = (np.diff(frames[order]) == 0) & (np.diff(ids[order]) == 0)
+    k = _first(same)
+    if k is not None:
+        first, second = int(order[k]), int(order[k + 1])
+        raise DataError(
+            table.path,
+            f"{what} has id {ids[first]} twice in frame {frames[first]} "
+            f"(lines {table.line_of(first)} and {table.line_of(second)})",
+            table.line_of(second),
+        )
+
+
+def read_gt(path: str | Path, length: int | None = None) -> Boxes:
+    """Ground truth. A 9-column file carries class and visibility; a 10-column one does not."""
+    table = read_table(path, min_cols=GT_COLUMNS[0], max_cols=GT_COLUMNS[1])
+    v = table.values
+    if not (table.ncols == table.ncols[0]).all():
+        row = _first(table.ncols != table.ncols[0])
+        raise table.error(row, f"row has {table.ncols[row]} values, the first row {table.ncols[0]}")
+    frames = _check_integer(table, 0, "frame", 1)
+    ids = _check_integer(table, 1, "id", 0)
+    _check_frames(table, frames, length)
+    _check_sizes(table)
+    check_unique_ids(table, frames, ids, "ground truth")
+    has_class = table.ncols[0] == 9
+    cls = _check_integer(table, 7, "class", None) if has_class else np.full(len(v), -1, np.int64)
+    vis = v[:, 8] if has_class else np.ones(len(v))
+    return Boxes.sorted_by_frame(
+        frame=frames, id=ids, xywh=v[:, 2:6], conf=v[:, 6], cls=cls, vis=vis,
+        row=np.arange(len(v)),
+    )
+
+
+def read_detections(path: str | Path, length: int | None = None) -> Boxes:
+    """Detections (MOTChallenge det.txt). Unsorted files are fine (MOT17's FRCNN ones are)."""
+    table = read_table(path, min_cols=DET_COLUMNS[0], max_cols=DET_COLUMNS[1], allow_empty=True)
+    v = table.values
+    frames = _check_integer(table, 0, "frame", 1)
+    _check_frames(table, frames, length)
+    _check_sizes(table)
+    cls = np.full(len(v), -1, np.int64)
+    if v.shape[1] > 7:
+        # Column 8 holds a class id in detector outputs that have one; MOT15 files put a
+        # world coordinate (or -1) there, which is not an integer class and is ignored.
+        col = v[:, 7]
+        is_class = (table.ncols > 7) & (col == np.round(col)) & (col >= 0)
+        cls[is_class] = col[is_class].astype(np.int64)
+    return Boxes.sorted_by_frame(
+        frame=frames, id=np.full(len(v), -1, np.int64), xywh=v[:, 2:6], conf=v[:, 6],
+        cls=cls, row=np.arange(len(v)),
+    )
+
+
+def read_results(path: str | Path, length: int | None = None) -> Boxes:
+    """A tracker's output for one sequence. An empty file is valid: the tracker found nobody."""
+    table = read_table(path, min_cols=RESULT_COLUMNS[0], max_cols=RESULT_COLUMNS[1], allow_empty=True)
+    v = table.values
+    frames = _check_integer(table, 0, "frame", 1)
+    ids = _check_integer(table, 1, "id", 0)
+    _check_frames(table, frames, length)
+    _check_sizes(table)
+    check_unique_ids(table, frames, ids, "tracker output")
+    conf = np.where(table.ncols > 6, v[:, 6], 1.0) if len(v) else np.zeros(0)
+    return Boxes.sorted_by_frame(
+        frame=frames, id=ids, xywh=v[:, 2:6], conf=conf, row=np.arange(len(v)),
+    )
+
+
+def write_results(path: str | Path, boxes: Boxes) -> None:
+    """Write a tracker output `frame,id,x,y,w,h,conf,-1,-1,-1` that TrackEval reads unchanged.
+
+    Written to a temporary file, then renamed, so an interrupted run never leaves half a file.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as out:
+        for f, i, (x, y, w, h), c in zip(boxes.frame, boxes.id, boxes.xywh, boxes.conf):
+            out.write(f"{f},{i},{x:.3f},{y:.3f},{w:.3f},{h:.3f},{c:.6g},-1,-1,-1\n")
+    tmp.replace(path)

@@ -1,0 +1,1 @@
+"""The harness: CLI, scoring, runs, tables and benchmarks."""
