@@ -50,9 +50,14 @@ class Table:
 
 
 def _delimiter(text: str) -> str | None:
-    for raw in text.splitlines():
-        if raw.strip():
-            return "," if "," in raw else None  # None: any whitespace
+    """',' if the first non-blank line has a comma, else None (any whitespace)."""
+    start = 0
+    while start < len(text):
+        end = text.find("\n", start)
+        end = len(text) if end < 0 else end
+        if text[start:end].strip():
+            return "," if "," in text[start:end] else None
+        start = end + 1
     return ","
 
 
