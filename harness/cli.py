@@ -1,2 +1,164 @@
-def main():
-    pass
+"""`harness`: the command line. Subcommands read like TrackEval's and BoxMOT's tools.
+
+Exit codes: 0 success, 2 bad input (message on stderr, nothing half-written), 1 a check failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Sequence as Seq
+from pathlib import Path
+
+from roadtrack.datasets.textio import DataError
+
+EXIT_BAD_INPUT = 2
+
+
+def _csv_list(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def _add_datasets(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("datasets", help="list the known datasets or verify one on disk")
+    dsub = p.add_subparsers(dest="datasets_command", required=True, metavar="{list,verify}")
+    lp = dsub.add_parser("list", help="known datasets and whether they are under the data root")
+    lp.add_argument("--data-root", help="folder holding MOT15/, MOT17/, TRAF/ ... "
+                    "(default: $ROADTRACK_DATA, else ./data)")
+    vp = dsub.add_parser("verify", help="per sequence: frames, size, gt boxes and ids, density, "
+                         "detections, images, and every problem found")
+    vp.add_argument("dataset", help="dataset name, e.g. mot17, mot15, traf")
+    vp.add_argument("--split", default="train", choices=["train", "test"])
+    vp.add_argument("--sequences", type=_csv_list, help="comma-separated sequence names")
+    vp.add_argument("--data-root", help="as for `datasets list`")
+    vp.add_argument("--json", help="also write the report as JSON to this path")
+
+
+def _add_score(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "score",
+        help="score tracker outputs (MOTChallenge format) with CLEAR, Identity and HOTA",
+        description="Score <tracker-dir>/<SEQ>.txt against <gt-root>/<SEQ>/gt/gt.txt with the "
+        "benchmark's preprocessing; numbers equal the MOTChallenge devkit and TrackEval 1.3.0.",
+    )
+    p.add_argument("--benchmark", required=True, type=str.upper,
+                   choices=["MOT15", "MOT16", "MOT17", "MOT20", "TRAF"])
+    p.add_argument("--gt-root", required=True, help="split folder holding <SEQ>/gt/gt.txt "
+                   "(for TRAF also a folder of raw <SEQ>_gt.txt files)")
+    p.add_argument("--tracker-dir", required=True, help="folder holding <SEQ>.txt")
+    p.add_argument("--sequences", type=_csv_list, help="comma-separated subset of sequences")
+    p.add_argument("--json", help="write {sequences, combined} JSON here")
+    p.add_argument("--csv", help="write the table as CSV here")
+    p.add_argument("--quiet", action="store_true", help="do not print the table")
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="benchmarks (single thread, median of repeats)")
+    p.add_argument("--scorer", action="store_true",
+                   help="time our scorer against TrackEval 1.3.0 on the Lif_T MOT17 outputs")
+    p.add_argument("--data-root", help="folder holding MOT17/ and reference/ "
+                   "(default: $ROADTRACK_DATA, else ./data)")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--json", help="write the results as JSON here")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="harness",
+        description="RoadTrack harness: datasets, tracking runs, devkit-exact scoring, benchmarks.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="<command>")
+    _add_datasets(sub)
+    _add_score(sub)
+    _add_bench(sub)
+    return parser
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("roadtrack")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
+
+
+def _cmd_datasets(args: argparse.Namespace) -> int:
+    from roadtrack.datasets import registry
+    from roadtrack.datasets.verify import format_reports, reports_to_dicts, verify
+
+    if args.datasets_command == "list":
+        root = registry.resolve_data_root(args.data_root, must_exist=False)
+        for name, dataset in sorted(registry.DATASETS.items()):
+            here = "found" if root.is_dir() and dataset.available(root) else "not found"
+            print(f"{name:<8} {here:<10} {dataset.describe()}")
+        print(f"data root: {root}")
+        return 0
+    root = registry.resolve_data_root(args.data_root)
+    reports = verify(root, args.dataset, split=args.split, sequences=args.sequences)
+    print(format_reports(reports))
+    if args.json:
+        import json
+
+        from .report import _atomic_write
+
+        _atomic_write(args.json, json.dumps(reports_to_dicts(reports), indent=2) + "\n")
+    return 0
+
+
+def _cmd_score(args: argparse.Namespace) -> int:
+    from roadtrack.datasets.rules import rules_for
+
+    from .report import format_table, write_csv, write_json
+    from .scoring import load_folder_inputs, score
+
+    inputs = load_folder_inputs(args.benchmark, args.gt_root, args.tracker_dir, args.sequences)
+    scores = score(inputs.sequences, rules_for(args.benchmark))
+    scores.server_only = inputs.server_only
+    if not args.quiet:
+        print(format_table(scores))
+    if args.json:
+        write_json(scores, args.json)
+    if args.csv:
+        write_csv(scores, args.csv)
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if not args.scorer:
+        raise ValueError("say what to benchmark: --scorer")
+    from roadtrack.datasets import registry
+
+    from .bench_scorer import bench_scorer, format_bench
+
+    root = registry.resolve_data_root(args.data_root)
+    result = bench_scorer(root, repeats=args.repeats)
+    print(format_bench(result))
+    if args.json:
+        import json
+
+        from .report import _atomic_write
+
+        _atomic_write(args.json, json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+COMMANDS = {"datasets": _cmd_datasets, "score": _cmd_score, "bench": _cmd_bench}
+
+
+def main(argv: Seq[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.formatwarning = lambda m, c, *a, **k: f"warning: {m}\n"
+            return COMMANDS[args.command](args)
+    except (DataError, ValueError) as exc:
+        print(f"harness {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.mot import load_sequence
+from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.rules import EvalRules
+from roadtrack.datasets.sequence import Sequence
+from roadtrack.datasets.textio import DataError
+from roadtrack.datasets.traf import load_raw
 
 from .evaldata import prepare
 from .metrics.base import Metric, Raw
@@ -42,8 +48,13 @@ class Scores:
     combined: dict[str, float | int] = field(default_factory=dict)
     raw: dict[str, dict[str, Raw]] = field(default_factory=dict)
 
+    server_only: list[str] = field(default_factory=list)
+
     def to_json(self) -> dict:
-        return {"sequences": self.sequences, "combined": self.combined}
+        out = {"sequences": self.sequences, "combined": self.combined}
+        if self.server_only:
+            out["server_only"] = self.server_only
+        return out
 
 
 def _summarize(metrics: list[Metric], raw: dict[str, Raw]) -> dict[str, float | int]:
@@ -74,3 +85,58 @@ def score(
         }
         result.combined = _summarize(metrics, combined)
     return result
+
+
+@dataclass(frozen=True)
+class FolderInputs:
+    """What `harness score` found: sequences to score, and those only the server can score."""
+
+    sequences: list[SequenceInput]
+    server_only: list[str]
+
+
+def _gt_sources(benchmark: str, gt_root: Path) -> dict[str, Path]:
+    """Sequence folders under a split folder, or TRAF's raw `<SEQ>_gt.txt` files."""
+    if not gt_root.is_dir():
+        raise DataError(gt_root, "gt root not found: expected the split folder holding <SEQ>/gt/gt.txt")
+    found = {
+        p.name: p for p in sorted(gt_root.iterdir()) if p.is_dir() and not p.name.startswith(".")
+    }
+    if not found and benchmark.upper() == "TRAF":
+        found = {p.name[: -len("_gt.txt")]: p for p in sorted(gt_root.glob("*_gt.txt"))}
+    if not found:
+        raise DataError(gt_root, "no sequences found: expected <SEQ>/gt/gt.txt folders")
+    return found
+
+
+def _load_gt(benchmark: str, path: Path) -> Sequence:
+    if path.is_file():
+        return load_raw(path)[0]
+    split = "train" if (path / "gt" / "gt.txt").is_file() else "test"
+    return load_sequence(path, benchmark, split)
+
+
+def load_folder_inputs(
+    benchmark: str, gt_root: str | Path, tracker_dir: str | Path, sequences: list[str] | None = None
+) -> FolderInputs:
+    """Pair each gt sequence with `<tracker_dir>/<SEQ>.txt`, checking frames against its length."""
+    gt_root, tracker_dir = Path(gt_root), Path(tracker_dir)
+    if not tracker_dir.is_dir():
+        raise DataError(tracker_dir, "tracker folder not found: expected <SEQ>.txt files in it")
+    available = _gt_sources(benchmark, gt_root)
+    names = list(available) if not sequences else sequences
+    unknown = [n for n in names if n not in available]
+    if unknown:
+        raise DataError(gt_root, f"no sequence {', '.join(unknown)}; found {', '.join(available)}")
+    inputs, server_only = [], []
+    for name in names:
+        seq = _load_gt(benchmark, available[name])
+        if seq.gt is None:
+            server_only.append(name)
+            continue
+        result_file = tracker_dir / f"{name}.txt"
+        if not result_file.is_file():
+            raise DataError(result_file, f"no tracker output for sequence {name}")
+        tracker = read_results(result_file, length=seq.info.length)
+        inputs.append(SequenceInput(name, seq.gt, tracker, seq.info.length))
+    return FolderInputs(inputs, server_only)
