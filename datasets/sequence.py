@@ -1,0 +1,76 @@
+"""One sequence as every adapter hands it over: meta data, gt, rules; detections, frames lazily."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+from .boxes import Boxes
+from .motfiles import read_detections
+from .rules import EvalRules
+from .seqinfo import SeqInfo
+from .textio import DataError
+
+SPLITS = ("train", "test")
+
+
+def check_split(split: str) -> str:
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
+    return split
+
+
+@dataclass
+class Sequence:
+    """A loaded sequence. `path` is its folder (MOTChallenge layout) or its raw gt file (TRAF)."""
+
+    name: str
+    benchmark: str
+    split: str
+    path: Path
+    info: SeqInfo
+    gt: Boxes | None
+    rules: EvalRules
+
+    @property
+    def has_gt(self) -> bool:
+        return self.gt is not None
+
+    @property
+    def server_only(self) -> bool:
+        """True where scores can only come from the benchmark server: test splits, no public gt."""
+        return self.split == "test" or self.gt is None
+
+    @property
+    def folder(self) -> Path | None:
+        """The MOTChallenge sequence folder, None for a sequence read from a raw file."""
+        return self.path if self.path.is_dir() else None
+
+    @cached_property
+    def images(self) -> list[Path]:
+        """Frames in img1/ (or seqinfo's imDir), sorted by name; empty if there are none."""
+        if self.folder is None:
+            return []
+        image_dir = self.folder / self.info.im_dir
+        if not image_dir.is_dir():
+            return []
+        suffix = self.info.im_ext.lower()
+        return sorted(p for p in image_dir.iterdir() if p.suffix.lower() == suffix and p.is_file())
+
+    def det_files(self) -> list[str]:
+        """Names of the detection files in det/, sorted."""
+        if self.folder is None or not (self.folder / "det").is_dir():
+            return []
+        return sorted(p.name for p in (self.folder / "det").glob("*.txt") if p.is_file())
+
+    def detections(self, file: str = "det.txt") -> Boxes:
+        """Read det/<file>, checking its frames against the sequence length."""
+        if self.folder is None:
+            raise DataError(self.path, f"{self.name} is a raw gt file: it has no det/ folder")
+        path = self.folder / "det" / file
+        if not path.is_file():
+            present = self.det_files()
+            listing = ", ".join(present) if present else "none"
+            raise DataError(path, f"detection file not found; det files present: {listing}")
+        return read_detections(path, length=self.info.length)
