@@ -1,0 +1,366 @@
+"""TRAF ground truth as the RoadTrack authors released it, and its export to MOTChallenge layout.
+
+Raw format, `<root>/TRAF/raw/<SEQ>_gt.txt`, one line a frame:
+    frame, N, x1, y1, w1, h1, id1, ..., xN, yN, wN, hN, idN
+(top-left x, y, width, height in pixels; ids start at 0 and are kept as they are). The files
+carry no frame rate and no image size: both are inferred (about 640x480; 30 fps by default).
+
+Repeated (frame, id) pairs occur in the real files and are repaired by one documented rule
+(`resolve_duplicates`), reported and warned about, never silently.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .atomic import write_text_atomic
+from .boxes import Boxes
+from .notices import DuplicateIdWarning, MissingFramesWarning, frame_ranges
+from .rules import rules_for
+from .seqinfo import SeqInfo, infer_seqinfo
+from .sequence import Sequence
+from .textio import DataError
+
+BENCHMARK = "TRAF"
+RAW_SUFFIX = "_gt.txt"
+DOUBLE_ANNOTATION_IOU = 0.5  # a repeat at least this close to the first box is the same agent
+
+
+# ----------------------------------------------------------------------------- strict parsing
+
+
+def _raise_bad_token(path: Path, content: list[str], numbers: list[int]) -> None:
+    """Slow path, errors only: find the first value that is not a finite number."""
+    for line, raw in zip(numbers, content, strict=True):
+        for column, part in enumerate(raw.split(","), start=1):
+            try:
+                value = float(part)
+            except ValueError:
+                value = None
+            if value is None or not np.isfinite(value):
+                kind = "a finite number" if value is not None else "a number"
+                raise DataError(path, f"value {column}: {part.strip()!r} is not {kind}", line)
+
+
+def _first(mask: np.ndarray) -> int | None:
+    hits = np.flatnonzero(mask)
+    return int(hits[0]) if len(hits) else None
+
+
+def read_traf_raw(path: str | Path) -> Boxes:
+    """Parse one raw TRAF file strictly; duplicates are kept (see `resolve_duplicates`).
+
+    Every line must hold 2 + 5N finite numbers, N an integer >= 0; frames are integers >= 1 and
+    strictly increasing; ids integers >= 0; widths and heights positive. Errors name the line.
+    `Boxes.row` is the index of the data line each box came from.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(path, "file not found" if not path.exists() else "is not a file")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(path, f"not a text file ({exc.reason})") from None
+    numbers = [n for n, raw in enumerate(text.splitlines(), start=1) if raw.strip()]
+    if not numbers:
+        raise DataError(path, "file is empty")
+    lines = text.splitlines()
+    content = [lines[n - 1].strip() for n in numbers]
+    content = [raw[:-1] if raw.endswith(",") else raw for raw in content]  # trailing comma
+
+    counts = np.array([raw.count(",") + 1 for raw in content], np.int64)
+    try:
+        values = np.array(",".join(content).split(","), dtype=np.float64)
+    except ValueError:
+        _raise_bad_token(path, content, numbers)
+        raise  # unreachable: _raise_bad_token found the culprit
+    if not np.isfinite(values).all():
+        _raise_bad_token(path, content, numbers)
+
+    line_no = np.asarray(numbers, np.int64)
+    row = _first(counts < 2)
+    if row is not None:
+        raise DataError(
+            path, f"expected 'frame, N, ...', found {counts[row]} value", int(line_no[row])
+        )
+    starts = np.r_[0, np.cumsum(counts)[:-1]]
+    frame, count = values[starts], values[starts + 1]
+    for name, column in (("frame", frame), ("N (boxes on the line)", count)):
+        row = _first(column != np.round(column))
+        if row is not None:
+            raise DataError(path, f"{name} {column[row]:g} is not an integer", int(line_no[row]))
+    row = _first(count < 0)
+    if row is not None:
+        raise DataError(path, f"N = {count[row]:g} is negative", int(line_no[row]))
+    row = _first(counts != 2 + 5 * count)
+    if row is not None:
+        raise DataError(
+            path,
+            f"N = {count[row]:g} needs 2 + 5*N = {2 + 5 * count[row]:g} values "
+            f"(x, y, w, h, id per box), found {counts[row]}",
+            int(line_no[row]),
+        )
+    row = _first(frame < 1)
+    if row is not None:
+        raise DataError(
+            path, f"frame {frame[row]:g} is below 1 (frames are 1-based)", int(line_no[row])
+        )
+    row = _first(np.diff(frame) <= 0)
+    if row is not None:
+        raise DataError(
+            path,
+            f"frame {frame[row + 1]:g} does not follow frame {frame[row]:g} of line "
+            f"{line_no[row]} (frames must strictly increase)",
+            int(line_no[row + 1]),
+        )
+
+    n_boxes = count.astype(np.int64)
+    line_of_box = np.repeat(np.arange(len(counts)), n_boxes)
+    rank = np.arange(len(line_of_box)) - np.repeat(np.cumsum(n_boxes) - n_boxes, n_boxes)
+    first_value = starts[line_of_box] + 2 + 5 * rank
+    block = values[first_value[:, None] + np.arange(5)]  # (boxes, 5): x, y, w, h, id
+    ids = block[:, 4]
+    bad = _first((ids != np.round(ids)) | (ids < 0))
+    if bad is not None:
+        raise DataError(
+            path,
+            f"box {rank[bad] + 1}: id {ids[bad]:g} is not an integer >= 0",
+            int(line_no[line_of_box[bad]]),
+        )
+    bad = _first((block[:, 2] <= 0) | (block[:, 3] <= 0))
+    if bad is not None:
+        raise DataError(
+            path,
+            f"box {rank[bad] + 1} (id {ids[bad]:g}): width and height must be positive, "
+            f"found w={block[bad, 2]:g} h={block[bad, 3]:g}",
+            int(line_no[line_of_box[bad]]),
+        )
+
+    frames = frame.astype(np.int64)
+    absent = np.setdiff1d(np.arange(1, frames[-1] + 1), frames)
+    if len(absent):
+        warnings.warn(
+            MissingFramesWarning(
+                f"{path.name}: no line for frame(s) {frame_ranges(absent)} (first line is frame "
+                f"{frames[0]}); they are treated as frames without any annotated agent"
+            ),
+            stacklevel=2,
+        )
+    return Boxes(
+        frame=frames[line_of_box],
+        id=ids.astype(np.int64),
+        xywh=block[:, :4].copy(),
+        conf=np.ones(len(ids)),
+        row=line_of_box,
+    )
+
+
+# ----------------------------------------------------------------------------- duplicates
+
+
+@dataclass(frozen=True)
+class DuplicateReport:
+    """What `resolve_duplicates` did to one sequence (all counts are boxes)."""
+
+    sequence: str
+    dropped: int = 0  # double annotations removed
+    relabelled: int = 0  # distinct agents given a fresh id
+    dropped_frames: tuple[int, ...] = ()
+    relabelled_frames: tuple[int, ...] = ()
+    new_ids: tuple[tuple[int, int, int, int], ...] = field(default=())
+    # (original id, occurrence rank in its frame, new id, boxes relabelled)
+
+    @property
+    def changed(self) -> bool:
+        return bool(self.dropped or self.relabelled)
+
+    def summary(self) -> str:
+        parts = []
+        if self.dropped:
+            parts.append(
+                f"dropped {self.dropped} double annotation(s) (IoU >= "
+                f"{DOUBLE_ANNOTATION_IOU} with the first box of that id) in frame(s) "
+                f"{frame_ranges(self.dropped_frames)}"
+            )
+        if self.relabelled:
+            tracks = "; ".join(
+                f"id {o} (occurrence {r + 1}) -> new id {n}, {k} boxes"
+                for o, r, n, k in self.new_ids
+            )
+            parts.append(
+                f"relabelled {self.relabelled} box(es) of distinct agents as "
+                f"{len(self.new_ids)} new track(s) [{tracks}] in frame(s) "
+                f"{frame_ranges(self.relabelled_frames)}"
+            )
+        return f"{self.sequence}: repeated (frame, id) pairs: " + ("; ".join(parts) or "none")
+
+
+def _iou_pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of a[i] with b[i], boxes as x, y, w, h."""
+    x1 = np.maximum(a[:, 0], b[:, 0])
+    y1 = np.maximum(a[:, 1], b[:, 1])
+    x2 = np.minimum(a[:, 0] + a[:, 2], b[:, 0] + b[:, 2])
+    y2 = np.minimum(a[:, 1] + a[:, 3], b[:, 1] + b[:, 3])
+    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
+    return inter / (a[:, 2] * a[:, 3] + b[:, 2] * b[:, 3] - inter)
+
+
+def resolve_duplicates(
+    boxes: Boxes, sequence: str, warn: bool = True
+) -> tuple[Boxes, DuplicateReport]:
+    """Make (frame, id) unique by one deterministic rule, and report what changed.
+
+    Within a frame, the first box (in file order) with an id keeps it. A repeat whose IoU with
+    that first box is >= 0.5 is a double annotation and is dropped. Any other repeat is a
+    distinct agent: each (original id, occurrence rank) pair gets one fresh id, numbered from
+    max_id + 1 in order of first appearance, so a repeated agent stays one track. Warns once
+    (DuplicateIdWarning) when anything changed.
+    """
+    n = len(boxes)
+    if n < 2:
+        return boxes, DuplicateReport(sequence)
+    position = np.arange(n)
+    order = np.lexsort((position, boxes.id, boxes.frame))
+    f, i = boxes.frame[order], boxes.id[order]
+    starts_group = np.r_[True, (np.diff(f) != 0) | (np.diff(i) != 0)]
+    group_start = np.maximum.accumulate(np.where(starts_group, position, 0))
+    rank = np.empty(n, np.int64)
+    rank[order] = position - group_start
+    first = np.empty(n, np.int64)
+    first[order] = order[group_start]
+    repeat = rank > 0
+    if not repeat.any():
+        return boxes, DuplicateReport(sequence)
+
+    iou = np.zeros(n)
+    iou[repeat] = _iou_pairs(boxes.xywh[repeat], boxes.xywh[first[repeat]])
+    drop = repeat & (iou >= DOUBLE_ANNOTATION_IOU)
+    relabel = repeat & ~drop
+
+    ids = boxes.id.copy()
+    new_ids: tuple[tuple[int, int, int, int], ...] = ()
+    if relabel.any():
+        key = ids[relabel] * (int(rank.max()) + 1) + rank[relabel]
+        unique_keys, first_seen, inverse, sizes = np.unique(
+            key, return_index=True, return_inverse=True, return_counts=True
+        )
+        appearance = np.argsort(np.argsort(first_seen, kind="stable"), kind="stable")
+        fresh = int(boxes.id.max()) + 1 + appearance
+        ids[relabel] = fresh[inverse]
+        by_appearance = np.argsort(first_seen, kind="stable")
+        members = np.flatnonzero(relabel)[first_seen[by_appearance]]
+        new_ids = tuple(
+            (int(boxes.id[m]), int(rank[m]), int(fresh[k]), int(sizes[k]))
+            for m, k in zip(members, by_appearance, strict=True)
+        )
+
+    keep = ~drop
+    fixed = Boxes(
+        boxes.frame[keep],
+        ids[keep],
+        boxes.xywh[keep],
+        boxes.conf[keep],
+        boxes.cls[keep],
+        boxes.vis[keep],
+        boxes.row[keep],
+    )
+    report = DuplicateReport(
+        sequence,
+        dropped=int(drop.sum()),
+        relabelled=int(relabel.sum()),
+        dropped_frames=tuple(int(x) for x in np.unique(boxes.frame[drop])),
+        relabelled_frames=tuple(int(x) for x in np.unique(boxes.frame[relabel])),
+        new_ids=new_ids,
+    )
+    if warn:
+        warnings.warn(DuplicateIdWarning(report.summary()), stacklevel=2)
+    return fixed, report
+
+
+# ----------------------------------------------------------------------------- sequences
+
+
+def raw_dir(root: str | Path) -> Path:
+    return Path(root) / BENCHMARK / "raw"
+
+
+def list_raw(root: str | Path) -> list[str]:
+    """Sequence names (file name without `_gt.txt`) under `<root>/TRAF/raw/`, sorted."""
+    folder = raw_dir(root)
+    if not folder.is_dir():
+        expected = f"{folder}/<SEQ>{RAW_SUFFIX}"
+        raise DataError(folder, f"no such folder: expected the raw TRAF files as {expected}")
+    return sorted(p.name[: -len(RAW_SUFFIX)] for p in folder.glob(f"*{RAW_SUFFIX}") if p.is_file())
+
+
+def raw_path(root: str | Path, name: str) -> Path:
+    path = raw_dir(root) / f"{name}{RAW_SUFFIX}"
+    if not path.is_file():
+        present = list_raw(root)
+        listing = ", ".join(present) or "none"
+        raise DataError(path, f"no such TRAF sequence; {raw_dir(root)} has: {listing}")
+    return path
+
+
+def load_raw(path: str | Path, fps: float | None = None) -> tuple[Sequence, DuplicateReport]:
+    """One raw TRAF file as a Sequence (train split, gt made unique) and its duplicate report."""
+    path = Path(path)
+    name = path.name[: -len(RAW_SUFFIX)] if path.name.endswith(RAW_SUFFIX) else path.stem
+    boxes, report = resolve_duplicates(read_traf_raw(path), name)
+    info = infer_seqinfo(name, [boxes], fps=fps, benchmark=BENCHMARK)
+    return Sequence(name, BENCHMARK, "train", path, info, boxes, rules_for(BENCHMARK)), report
+
+
+# ----------------------------------------------------------------------------- export
+
+
+def seqinfo_text(info: SeqInfo, note: str = "") -> str:
+    comment = f"; {note}\n" if note else ""
+    return (
+        f"{comment}[Sequence]\nname={info.name}\nimDir={info.im_dir}\nframeRate={info.fps:g}\n"
+        f"seqLength={info.length}\nimWidth={info.width}\nimHeight={info.height}\n"
+        f"imExt={info.im_ext}\n"
+    )
+
+
+def gt_text(boxes: Boxes) -> str:
+    """9-column MOTChallenge gt, `frame,id,x,y,w,h,1,-1,1`: consider every box, no class."""
+    table = pd.DataFrame(
+        {
+            "frame": boxes.frame,
+            "id": boxes.id,
+            "x": boxes.xywh[:, 0],
+            "y": boxes.xywh[:, 1],
+            "w": boxes.xywh[:, 2],
+            "h": boxes.xywh[:, 3],
+            "conf": 1,
+            "class": -1,
+            "visibility": 1,
+        }
+    )
+    return table.to_csv(header=False, index=False, float_format="%.10g", lineterminator="\n")
+
+
+def export_traf(raw_root: str | Path, out_root: str | Path, fps: float | None = None) -> list[Path]:
+    """Write every raw TRAF sequence as `<out_root>/TRAF/train/<SEQ>/{gt/gt.txt, seqinfo.ini}`.
+
+    `raw_root` is the data root holding TRAF/raw/. Duplicates are resolved as in `load_raw`
+    (with its warning), so the exported gt has unique (frame, id) pairs, as TrackEval demands.
+    Files are written to a temporary name, then renamed. Returns the sequence folders written.
+    """
+    written = []
+    for name in list_raw(raw_root):
+        sequence, _ = load_raw(raw_path(raw_root, name), fps=fps)
+        folder = Path(out_root) / BENCHMARK / "train" / name
+        note = f"written by roadtrack export_traf from {name}{RAW_SUFFIX}"
+        if sequence.info.inferred:
+            note += f"; inferred: {', '.join(sequence.info.inferred)}"
+        write_text_atomic(folder / "gt" / "gt.txt", gt_text(sequence.gt))
+        write_text_atomic(folder / "seqinfo.ini", seqinfo_text(sequence.info, note))
+        written.append(folder)
+    return written
