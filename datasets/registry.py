@@ -1,0 +1,204 @@
+"""Datasets by name (mot15, mot16, mot17, mot20, traf) and where the data root is.
+
+Each dataset is a small class; defining a subclass with a `name` registers it, so adding a
+dataset is one class in one module and nothing else to edit.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import ClassVar
+
+from . import mot, traf
+from .sequence import Sequence, check_split
+from .textio import DataError
+
+DATA_ROOT_ENV = "ROADTRACK_DATA"
+DEFAULT_DATA_ROOT = Path("data")
+
+
+class Dataset:
+    """A dataset on disk under a data root. Subclasses set `name` (lower case) to register."""
+
+    name: ClassVar[str] = ""
+    _registry: ClassVar[dict[str, type[Dataset]]] = {}
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        if not cls.name:  # an abstract intermediate class
+            return
+        key = cls.name.lower()
+        if key in Dataset._registry:
+            raise TypeError(
+                f"dataset name {key!r} is registered twice "
+                f"({Dataset._registry[key].__name__} and {cls.__name__})"
+            )
+        Dataset._registry[key] = cls
+
+    def describe(self) -> str:
+        raise NotImplementedError
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        raise NotImplementedError
+
+    def load(
+        self, root: str | Path, name: str, split: str = "train", fps: float | None = None
+    ) -> Sequence:
+        raise NotImplementedError
+
+    def available(self, root: str | Path) -> bool:
+        """True if at least one sequence of this dataset is under `root` (never raises)."""
+        try:
+            return any(
+                self.sequences(root, split)
+                for split in ("train", "test")
+                if self._has_split(root, split)
+            )
+        except DataError:
+            return False
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        raise NotImplementedError
+
+
+class MotChallengeDataset(Dataset):
+    """A MOTChallenge benchmark in its standard layout."""
+
+    benchmark: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def describe(self) -> str:
+        return f"{self.benchmark}: {self.summary} (<root>/{self.benchmark}/<split>/<SEQ>/)"
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        return mot.list_sequences(root, self.benchmark, split)
+
+    def load(
+        self, root: str | Path, name: str, split: str = "train", fps: float | None = None
+    ) -> Sequence:
+        path = mot.find_sequence(root, self.benchmark, split, name)
+        return mot.load_sequence(path, self.benchmark, split, fps=fps)
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        return mot.split_dir(root, self.benchmark, split).is_dir()
+
+
+class MOT15(MotChallengeDataset):
+    name = "mot15"
+    benchmark = "MOT15"
+    summary = "2D MOT 2015, pedestrians, 10-column gt without classes"
+
+
+class MOT16(MotChallengeDataset):
+    name = "mot16"
+    benchmark = "MOT16"
+    summary = "MOT16, pedestrians, 9-column gt with classes and distractors"
+
+
+class MOT17(MotChallengeDataset):
+    name = "mot17"
+    benchmark = "MOT17"
+    summary = "MOT17 (MOT16 videos, refined gt), one folder per public detector"
+
+
+class MOT20(MotChallengeDataset):
+    name = "mot20"
+    benchmark = "MOT20"
+    summary = "MOT20, crowded scenes, 9-column gt with classes"
+
+
+class TRAF(Dataset):
+    """TRAF: raw author files under TRAF/raw/ (preferred) or exported to MOTChallenge layout."""
+
+    name = "traf"
+
+    def describe(self) -> str:
+        return (
+            "TRAF: RoadTrack dense heterogeneous traffic gt (<root>/TRAF/raw/<SEQ>_gt.txt, "
+            "or <root>/TRAF/<split>/<SEQ>/ in MOTChallenge layout)"
+        )
+
+    def _raw(self, root: str | Path, split: str) -> bool:
+        """The raw files are the train split; they win over an exported copy."""
+        return check_split(split) == "train" and traf.raw_dir(root).is_dir()
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        if self._raw(root, split):
+            return traf.list_raw(root)
+        return mot.list_sequences(root, traf.BENCHMARK, split)
+
+    def load(
+        self, root: str | Path, name: str, split: str = "train", fps: float | None = None
+    ) -> Sequence:
+        if self._raw(root, split):
+            return traf.load_raw(traf.raw_path(root, name), fps=fps)[0]
+        path = mot.find_sequence(root, traf.BENCHMARK, split, name)
+        return mot.load_sequence(path, traf.BENCHMARK, split, fps=fps)
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        return self._raw(root, split) or mot.split_dir(root, traf.BENCHMARK, split).is_dir()
+
+
+def dataset_names() -> list[str]:
+    return sorted(Dataset._registry)
+
+
+class _Registered(Mapping[str, Dataset]):
+    """Read-only view name -> dataset instance; always up to date with the registry."""
+
+    def __getitem__(self, name: str) -> Dataset:
+        if name.lower() not in Dataset._registry:
+            raise KeyError(name)
+        return get_dataset(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(dataset_names())
+
+    def __len__(self) -> int:
+        return len(Dataset._registry)
+
+
+DATASETS: Mapping[str, Dataset] = _Registered()
+
+
+def get_dataset(name: str) -> Dataset:
+    """The dataset registered as `name` (case-insensitive)."""
+    cls = Dataset._registry.get(name.lower())
+    if cls is None:
+        raise ValueError(f"unknown dataset {name!r}; known: {', '.join(dataset_names())}")
+    return cls()
+
+
+def resolve_data_root(
+    cli_value: str | Path | None = None,
+    config_value: str | Path | None = None,
+    *,
+    must_exist: bool = True,
+) -> Path:
+    """The data root: --data-root, else $ROADTRACK_DATA, else the config's, else ./data.
+
+    The first one given wins; if that folder does not exist, say where we looked and why
+    (unless `must_exist` is False: `datasets list` reports what is missing instead).
+    """
+    env_value = os.environ.get(DATA_ROOT_ENV) or None
+    candidates = (
+        (cli_value, "--data-root"),
+        (env_value, f"${DATA_ROOT_ENV}"),
+        (config_value, "the config's data_root"),
+    )
+    value, source = next(
+        ((v, s) for v, s in candidates if v is not None and str(v) != ""),
+        (DEFAULT_DATA_ROOT, "the default ./data"),
+    )
+    path = Path(value).expanduser()
+    if must_exist and not path.is_dir():
+        state = "is not a folder" if path.exists() else "does not exist"
+        raise DataError(
+            path.resolve(),
+            f"data root {state} (taken from {source}). Set it with --data-root PATH, the "
+            f"{DATA_ROOT_ENV} environment variable, or data_root in the config "
+            "(precedence in that order, then ./data)",
+        )
+    return path

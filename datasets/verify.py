@@ -1,0 +1,167 @@
+"""Check a dataset on disk before a long run: what is there, and every problem with it.
+
+A bad file is a problem of its sequence, listed with the others; it never stops the check of
+the remaining sequences. Data warnings (inferred meta data, repaired duplicates, missing frames)
+are collected as problems too.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .boxes import Boxes
+from .notices import DataWarning
+from .registry import Dataset, get_dataset
+from .rules import EvalRules
+from .sequence import Sequence
+from .textio import DataError
+
+
+@dataclass
+class SequenceReport:
+    """What one sequence holds. Box and id counts are of the gt the benchmark scores."""
+
+    dataset: str
+    split: str
+    name: str
+    frames: int | None = None
+    width: int | None = None
+    height: int | None = None
+    fps: float | None = None
+    gt_boxes: int | None = None  # scored boxes (conf != 0, eval classes)
+    gt_ids: int | None = None
+    gt_rows: int | None = None  # every gt line, distractors and ignored boxes included
+    density_mean: float | None = None  # scored gt boxes per frame
+    density_max: int | None = None
+    detections: dict[str, int] = field(default_factory=dict)  # det file -> boxes
+    images: int = 0  # frames present in img1/ (0: none)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def scored_gt(gt: Boxes, rules: EvalRules) -> Boxes:
+    """The gt boxes a benchmark scores: conf != 0 (if it marks ignores), eval classes only."""
+    keep = np.ones(len(gt), bool)
+    if rules.drop_zero_marked:
+        keep &= gt.conf != 0
+    if rules.uses_classes:
+        keep &= np.isin(gt.cls, rules.eval_classes)
+    return gt.select(keep)
+
+
+def _describe_sequence(report: SequenceReport, seq: Sequence) -> None:
+    info = seq.info
+    report.frames, report.width, report.height, report.fps = (
+        info.length,
+        info.width,
+        info.height,
+        info.fps,
+    )
+    if info.name != seq.name:
+        report.problems.append(f"seqinfo.ini names it {info.name!r}, its folder is {seq.name!r}")
+    if seq.gt is not None:
+        scored = scored_gt(seq.gt, seq.rules)
+        per_frame = np.bincount(scored.frame, minlength=info.length + 1)[1:]
+        report.gt_rows, report.gt_boxes = len(seq.gt), len(scored)
+        report.gt_ids = int(len(np.unique(scored.id)))
+        report.density_mean = float(per_frame.mean())
+        report.density_max = int(per_frame.max(initial=0))
+        if len(scored) == 0:
+            report.problems.append("gt has no box that the benchmark scores")
+    elif seq.split == "train":
+        report.problems.append("no gt/gt.txt on a train split: cannot be scored here")
+
+    if seq.folder is not None:
+        det_files = seq.det_files()
+        if not det_files:
+            report.problems.append("no detections (det/*.txt)")
+        for name in det_files:
+            try:
+                report.detections[name] = len(seq.detections(name))
+            except DataError as exc:
+                report.problems.append(str(exc))
+        report.images = len(seq.images)
+        if 0 < report.images < info.length:
+            report.problems.append(f"{info.im_dir}/ has {report.images} of {info.length} frames")
+
+
+def verify_sequence(
+    dataset: Dataset, root: str | Path, name: str, split: str = "train"
+) -> SequenceReport:
+    report = SequenceReport(dataset.name, split, name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        try:
+            _describe_sequence(report, dataset.load(root, name, split))
+        except DataError as exc:
+            report.problems.append(str(exc))
+    prefix = f"{name}: "  # warnings name their sequence; the report already does
+    problems = [
+        str(w.message).removeprefix(prefix) for w in caught if issubclass(w.category, DataWarning)
+    ]
+    report.problems[:0] = problems
+    for w in caught:  # anything that is not about the data goes on as it came
+        if not issubclass(w.category, DataWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return report
+
+
+def verify(
+    root: str | Path,
+    dataset: str | Dataset,
+    split: str = "train",
+    sequences: list[str] | None = None,
+) -> list[SequenceReport]:
+    """Report every sequence of `dataset` under `root` (or the named ones), problems included.
+
+    A missing dataset folder raises DataError (nothing to verify); anything wrong inside one
+    sequence is recorded in its report.
+    """
+    ds = get_dataset(dataset) if isinstance(dataset, str) else dataset
+    names = list(sequences) if sequences is not None else ds.sequences(root, split)
+    return [verify_sequence(ds, root, name, split) for name in names]
+
+
+def reports_to_dicts(reports: list[SequenceReport]) -> list[dict]:
+    return [asdict(r) for r in reports]
+
+
+def _cell(value: object, fmt: str = "{}") -> str:
+    return "-" if value is None else fmt.format(value)
+
+
+def format_reports(reports: list[SequenceReport]) -> str:
+    """An aligned table, one row a sequence, then every problem, one a line."""
+    if not reports:
+        return "no sequences"
+    rows = [
+        {
+            "sequence": r.name,
+            "split": r.split,
+            "frames": _cell(r.frames),
+            "size": "-" if r.width is None else f"{r.width}x{r.height}",
+            "fps": _cell(r.fps, "{:g}"),
+            "gt boxes": _cell(r.gt_boxes),
+            "gt ids": _cell(r.gt_ids),
+            "boxes/frame": "-"
+            if r.density_mean is None
+            else f"{r.density_mean:.1f} (max {r.density_max})",
+            "detections": " ".join(f"{k}:{v}" for k, v in r.detections.items()) or "-",
+            "images": str(r.images) if r.images else "none",
+            "problems": str(len(r.problems)),
+        }
+        for r in reports
+    ]
+    text = pd.DataFrame(rows).to_string(index=False)
+    problems = [f"  {r.name}: {p}" for r in reports for p in r.problems]
+    if problems:
+        text += "\n\nProblems:\n" + "\n".join(problems)
+    return text + "\n"
