@@ -43,14 +43,16 @@ def _check_frames(table: Table, frames: np.ndarray, length: int | None) -> None:
     if length is not None:
         row = _first(frames > length)
         if row is not None:
-            raise table.error(row, f"frame {frames[row]} is past the sequence's last frame {length}")
+            last = f"the sequence's last frame {length}"
+            raise table.error(row, f"frame {frames[row]} is past {last}")
 
 
 def _check_sizes(table: Table) -> None:
     w, h = table.values[:, 4], table.values[:, 5]
     row = _first((w <= 0) | (h <= 0))
     if row is not None:
-        raise table.error(row, f"box width and height must be positive, found w={w[row]:g} h={h[row]:g}")
+        found = f"w={w[row]:g} h={h[row]:g}"
+        raise table.error(row, f"box width and height must be positive, found {found}")
 
 
 def check_unique_ids(table: Table, frames: np.ndarray, ids: np.ndarray, what: str) -> None:
@@ -113,7 +115,9 @@ def read_detections(path: str | Path, length: int | None = None) -> Boxes:
 
 def read_results(path: str | Path, length: int | None = None) -> Boxes:
     """A tracker's output for one sequence. An empty file is valid: the tracker found nobody."""
-    table = read_table(path, min_cols=RESULT_COLUMNS[0], max_cols=RESULT_COLUMNS[1], allow_empty=True)
+    table = read_table(
+        path, min_cols=RESULT_COLUMNS[0], max_cols=RESULT_COLUMNS[1], allow_empty=True
+    )
     v = table.values
     frames = _check_integer(table, 0, "frame", 1)
     ids = _check_integer(table, 1, "id", 0)
@@ -135,6 +139,7 @@ def write_results(path: str | Path, boxes: Boxes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w", encoding="utf-8") as out:
-        for f, i, (x, y, w, h), c in zip(boxes.frame, boxes.id, boxes.xywh, boxes.conf):
+        rows = zip(boxes.frame, boxes.id, boxes.xywh, boxes.conf, strict=True)
+        for f, i, (x, y, w, h), c in rows:
             out.write(f"{f},{i},{x:.3f},{y:.3f},{w:.3f},{h:.3f},{c:.6g},-1,-1,-1\n")
     tmp.replace(path)

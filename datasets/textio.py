@@ -81,7 +81,8 @@ def _scan(path: Path, text: str, delimiter: str | None, min_cols: int, max_cols:
             try:
                 value = float(part)
             except ValueError:
-                raise DataError(path, f"column {column}: {part!r} is not a number", number) from None
+                reason = f"column {column}: {part!r} is not a number"
+                raise DataError(path, reason, number) from None
             if not np.isfinite(value):
                 raise DataError(path, f"column {column}: {part!r} is not a finite number", number)
 
