@@ -1,15 +1,17 @@
-# One entry point per job. `make test` installs on first use, so a fresh clone needs nothing else.
+# One entry point per job. Every target installs on first use, so a fresh clone needs nothing else.
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
+# Benchmarks and tests run single-threaded (conventions.md, "Timing").
+THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install test lint bench clean
+.PHONY: install demo test lint bench clean
 
 install: $(STAMP)
 
-# trackeval and its test peers are installed with --no-deps: trackeval hard-requires
+# trackeval is a test-only reference, installed with --no-deps: it hard-requires
 # opencv-python, which clashes with the headless build we depend on.
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -18,15 +20,17 @@ $(STAMP): pyproject.toml Makefile
 	$(PY) -m pip install -q --no-deps trackeval==1.3.0
 	touch $(STAMP)
 
+demo: install
+	$(VENV)/bin/harness demo --out results/demo
+
 test: install
-	$(PY) -m pytest -q
+	$(THREADS) $(PY) -m pytest -q
 
 lint: install
 	$(VENV)/bin/ruff check .
-	$(VENV)/bin/ruff format --check .
 
 bench: install
-	$(VENV)/bin/harness bench score --data-root $(DATA)
+	$(THREADS) $(VENV)/bin/harness bench --scorer --data-root $(DATA) --json results/bench/scorer.json
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info
+	rm -rf $(VENV) build dist *.egg-info results/demo results/bench

@@ -58,7 +58,8 @@ def bench_scorer(data_root: Path, repeats: int = 3) -> dict:
     try:
         reference = theirs()
     except ModuleNotFoundError:
-        return out | {"trackeval_s": None, "note": "trackeval not installed (pip install --no-deps trackeval==1.3.0)"}
+        note = "trackeval not installed (pip install --no-deps trackeval==1.3.0)"
+        return out | {"trackeval_s": None, "note": note}
     same = summarize_trackeval(reference["COMBINED_SEQ"]) == {
         k: result.combined[k] for k in summarize_trackeval(reference["COMBINED_SEQ"])
     }
@@ -73,7 +74,8 @@ def format_bench(result: dict) -> str:
     lines.append(f"  ours:      {result['ours_s']:.3f} s")
     if result.get("trackeval_s"):
         lines.append(f"  TrackEval: {result['trackeval_s']:.3f} s")
-        lines.append(f"  speed-up:  {result['speedup']:.1f}x, same numbers: {result['same_numbers']}")
+        same = result["same_numbers"]
+        lines.append(f"  speed-up:  {result['speedup']:.1f}x, same numbers: {same}")
     else:
         lines.append(f"  TrackEval: {result.get('note')}")
     return "\n".join(lines)

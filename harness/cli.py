@@ -63,6 +63,11 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", help="write the results as JSON here")
 
 
+def _add_demo(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="generate a small benchmark, score it (no download needed)")
+    p.add_argument("--out", default="results/demo", help="where gt, outputs and scores go")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="harness",
@@ -73,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_datasets(sub)
     _add_score(sub)
     _add_bench(sub)
+    _add_demo(sub)
     return parser
 
 
@@ -145,7 +151,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"datasets": _cmd_datasets, "score": _cmd_score, "bench": _cmd_bench}
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    out = Path(args.out)
+    print(run_demo(out))
+    print(f"gt, tracker outputs and scores (JSON, CSV) written under {out}/")
+    print(f"score them again with: harness score --benchmark MOT15 --gt-root {out}/gt "
+          f"--tracker-dir {out}/tracker")
+    return 0
+
+
+COMMANDS = {"datasets": _cmd_datasets, "score": _cmd_score, "bench": _cmd_bench, "demo": _cmd_demo}
 
 
 def main(argv: Seq[str] | None = None) -> int:

@@ -59,7 +59,9 @@ def frame_offsets(frames: np.ndarray, length: int) -> np.ndarray:
     return np.searchsorted(frames, np.arange(1, length + 2), side="left")
 
 
-def conflict_frames(pairs: FramePairs, candidate: np.ndarray, n_rows: int, n_cols: int) -> np.ndarray:
+def conflict_frames(
+    pairs: FramePairs, candidate: np.ndarray, n_rows: int, n_cols: int
+) -> np.ndarray:
     """Frames where some box has two or more candidate partners.
 
     Elsewhere the candidates are disjoint pairs, all with positive score, so every optimal

@@ -65,7 +65,9 @@ def trackeval_folder(
             "SEQ_INFO": dict(lengths), **quiet,
         })
         metrics = [
-            trackeval.metrics.HOTA(), trackeval.metrics.CLEAR(quiet), trackeval.metrics.Identity(quiet)
+            trackeval.metrics.HOTA(),
+            trackeval.metrics.CLEAR(quiet),
+            trackeval.metrics.Identity(quiet),
         ]
         with contextlib.redirect_stdout(io.StringIO()):
             results, messages = evaluator.evaluate([dataset], metrics)

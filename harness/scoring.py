@@ -64,7 +64,9 @@ def _summarize(metrics: list[Metric], raw: dict[str, Raw]) -> dict[str, float | 
     return out
 
 
-def evaluate_sequence(seq: SequenceInput, rules: EvalRules, metrics: list[Metric]) -> dict[str, Raw]:
+def evaluate_sequence(
+    seq: SequenceInput, rules: EvalRules, metrics: list[Metric]
+) -> dict[str, Raw]:
     prepared = prepare(seq.gt, seq.tracker, rules, seq.length, seq.name)
     return {metric.name: metric.evaluate(prepared) for metric in metrics}
 
@@ -98,7 +100,7 @@ class FolderInputs:
 def _gt_sources(benchmark: str, gt_root: Path) -> dict[str, Path]:
     """Sequence folders under a split folder, or TRAF's raw `<SEQ>_gt.txt` files."""
     if not gt_root.is_dir():
-        raise DataError(gt_root, "gt root not found: expected the split folder holding <SEQ>/gt/gt.txt")
+        raise DataError(gt_root, "gt root not found: expected the split folder of <SEQ>/gt/gt.txt")
     found = {
         p.name: p for p in sorted(gt_root.iterdir()) if p.is_dir() and not p.name.startswith(".")
     }

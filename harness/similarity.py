@@ -135,7 +135,8 @@ def pair_ious(
     cols = np.empty(total, np.int64)
     sim = np.empty(total)
     _pair_iou(
-        np.ascontiguousarray(a_xywh, dtype=np.float64), np.ascontiguousarray(b_xywh, dtype=np.float64),
+        np.ascontiguousarray(a_xywh, dtype=np.float64),
+        np.ascontiguousarray(b_xywh, dtype=np.float64),
         a_off, b_off, offsets, rows, cols, sim,
     )
     return FramePairs(offsets, rows, cols, n_rows, n_cols), sim

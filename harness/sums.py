@@ -20,7 +20,7 @@ def framewise_total_python(values: np.ndarray, offsets: np.ndarray) -> float:
     """Reference: ((0 + v0 + v1 + ...) of frame 0) + (... of frame 1) + ..., left to right."""
     vals = values.tolist()
     total = 0.0
-    for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist()):
+    for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist(), strict=True):
         frame_sum = 0.0
         for v in vals[a:b]:
             frame_sum += v

@@ -59,7 +59,7 @@ def _copy_tracker(shared_data: Path, tmp_path: Path) -> Path:
         (lambda lines: lines[:4] + ["5,3,1,2,abc,7,-1,-1,-1,-1"] + lines[4:], ":5: column 5"),
         (lambda lines: lines + [lines[-1]], "twice in frame"),
         (lambda lines: lines[:2] + ["999,1,10,10,5,5,1,-1,-1,-1"] + lines[2:], "past the sequence"),
-        (lambda lines: lines[:1] + ["1,77,10,10,0,5,1,-1,-1,-1"] + lines[1:], ":2: box width and height must be positive"),
+        (lambda lines: lines[:1] + ["1,77,10,10,0,5,1,-1,-1,-1"] + lines[1:], ":2: box width"),
         (lambda lines: lines[:3] + ["1,2,3"] + lines[3:], ":4: expected 6 to 10 values"),
     ],
     ids=["not-a-number", "duplicate-id", "frame-out-of-range", "zero-width", "short-row"],

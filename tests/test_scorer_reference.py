@@ -10,10 +10,10 @@ import os
 from pathlib import Path
 
 import pytest
-from roadtrack.datasets.rules import rules_for
-from roadtrack.harness.scoring import load_folder_inputs, score
 
-from .scoring_helpers import synthetic_sequence
+from roadtrack.datasets.rules import rules_for
+from roadtrack.harness.demo import synthetic_sequence
+from roadtrack.harness.scoring import load_folder_inputs, score
 
 # Official MOTChallenge devkit results for the CEM tracker (motmetrics' test data).
 DEVKIT_CEM = {
@@ -66,7 +66,8 @@ def test_cem_identical_to_trackeval(shared_data: Path, reference) -> None:
     )
     for seq in DEVKIT_CEM:
         _assert_identical(ours.sequences[seq], reference.summarize_trackeval(theirs[seq]), seq)
-    _assert_identical(ours.combined, reference.summarize_trackeval(theirs["COMBINED_SEQ"]), "combined")
+    combined = reference.summarize_trackeval(theirs["COMBINED_SEQ"])
+    _assert_identical(ours.combined, combined, "combined")
 
 
 def test_lif_t_mot17_identical_to_trackeval(shared_data: Path, reference) -> None:
@@ -82,7 +83,8 @@ def test_lif_t_mot17_identical_to_trackeval(shared_data: Path, reference) -> Non
     )
     for seq in LIF_T_SEQUENCES:
         _assert_identical(ours.sequences[seq], reference.summarize_trackeval(theirs[seq]), seq)
-    _assert_identical(ours.combined, reference.summarize_trackeval(theirs["COMBINED_SEQ"]), "combined")
+    combined = reference.summarize_trackeval(theirs["COMBINED_SEQ"])
+    _assert_identical(ours.combined, combined, "combined")
     # Published Lif_T MOT17 train figures are around MOTA 66, IDF1 72: a sanity anchor.
     assert round(ours.combined["MOTA"], 1) == 66.1 and round(ours.combined["IDF1"], 1) == 72.1
 
@@ -100,6 +102,7 @@ def test_synthetic_hard_cases_identical_to_trackeval(benchmark: str, reference) 
     for seq in inputs:
         _assert_identical(ours.sequences[seq.name], reference.summarize_trackeval(theirs[seq.name]),
                           seq.name)
-    _assert_identical(ours.combined, reference.summarize_trackeval(theirs["COMBINED_SEQ"]), "combined")
+    combined = reference.summarize_trackeval(theirs["COMBINED_SEQ"])
+    _assert_identical(ours.combined, combined, "combined")
     # The cases must really be hard: switches and conflicts happen.
     assert ours.combined["IDSW"] > 0 and ours.combined["Frag"] > 0 and ours.combined["FP"] > 0

@@ -10,12 +10,11 @@ import pytest
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.rules import rules_for
+from roadtrack.harness.demo import synthetic_sequence
 from roadtrack.harness.evaldata import frame_offsets, prepare
 from roadtrack.harness.scoring import score
 from roadtrack.harness.similarity import pair_ious
 from roadtrack.harness.sums import framewise_totals
-
-from .scoring_helpers import synthetic_sequence
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +61,7 @@ def test_framewise_totals_kernel_matches_sequential_python() -> None:
     assert np.array_equal(fast, slow)
     # and this is not numpy's pairwise sum, which rounds differently on such data
     manual = 0.0
-    for a, b in zip(offsets[:-1], offsets[1:]):
+    for a, b in zip(offsets[:-1], offsets[1:], strict=True):
         s = 0.0
         for v in values[0, a:b]:
             s += v
