@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.motfiles import read_detections, read_gt, read_results, write_results
 from roadtrack.datasets.textio import DataError

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from roadtrack.datasets.mot import (
     find_sequence,
     is_known_test_sequence,

@@ -6,6 +6,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+
 import roadtrack.datasets as api
 from roadtrack.datasets.registry import (
     DATASETS,

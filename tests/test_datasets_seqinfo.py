@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.notices import InferredInfoWarning
 from roadtrack.datasets.seqinfo import infer_seqinfo, read_seqinfo, snap_resolution

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.mot import load_sequence
 from roadtrack.datasets.notices import (

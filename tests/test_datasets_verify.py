@@ -7,6 +7,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+
 from roadtrack.datasets.textio import DataError
 from roadtrack.datasets.verify import format_reports, reports_to_dicts, verify
 
