@@ -165,12 +165,16 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 COMMANDS = {"datasets": _cmd_datasets, "score": _cmd_score, "bench": _cmd_bench, "demo": _cmd_demo}
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main(argv: Seq[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            warnings.formatwarning = lambda m, c, *a, **k: f"warning: {m}\n"
+            warnings.showwarning = _show_warning  # restored when the block ends
             return COMMANDS[args.command](args)
     except (DataError, ValueError) as exc:
         print(f"harness {args.command}: error: {exc}", file=sys.stderr)
