@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import linear_sum_assignment
 
 from .atomic import write_text_atomic
 from .boxes import Boxes
@@ -169,11 +170,11 @@ class DuplicateReport:
 
     sequence: str
     dropped: int = 0  # double annotations removed
-    relabelled: int = 0  # distinct agents given a fresh id
+    relabelled: int = 0  # boxes of distinct agents given a fresh id
     dropped_frames: tuple[int, ...] = ()
     relabelled_frames: tuple[int, ...] = ()
-    new_ids: tuple[tuple[int, int, int, int], ...] = field(default=())
-    # (original id, occurrence rank in its frame, new id, boxes relabelled)
+    new_ids: tuple[tuple[int, int, int], ...] = field(default=())
+    # (original id, new id, boxes relabelled), one per new track
 
     @property
     def changed(self) -> bool:
@@ -184,14 +185,11 @@ class DuplicateReport:
         if self.dropped:
             parts.append(
                 f"dropped {self.dropped} double annotation(s) (IoU >= "
-                f"{DOUBLE_ANNOTATION_IOU} with the first box of that id) in frame(s) "
+                f"{DOUBLE_ANNOTATION_IOU} with another box of that id) in frame(s) "
                 f"{frame_ranges(self.dropped_frames)}"
             )
         if self.relabelled:
-            tracks = "; ".join(
-                f"id {o} (occurrence {r + 1}) -> new id {n}, {k} boxes"
-                for o, r, n, k in self.new_ids
-            )
+            tracks = "; ".join(f"id {o} -> new id {n}, {k} boxes" for o, n, k in self.new_ids)
             parts.append(
                 f"relabelled {self.relabelled} box(es) of distinct agents as "
                 f"{len(self.new_ids)} new track(s) [{tracks}] in frame(s) "
@@ -200,14 +198,49 @@ class DuplicateReport:
         return f"{self.sequence}: repeated (frame, id) pairs: " + ("; ".join(parts) or "none")
 
 
-def _iou_pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of a[i] with b[i], boxes as x, y, w, h."""
-    x1 = np.maximum(a[:, 0], b[:, 0])
-    y1 = np.maximum(a[:, 1], b[:, 1])
-    x2 = np.minimum(a[:, 0] + a[:, 2], b[:, 0] + b[:, 2])
-    y2 = np.minimum(a[:, 1] + a[:, 3], b[:, 1] + b[:, 3])
+def _iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of every a[i] with every b[j], boxes as x, y, w, h."""
+    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
+    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
+    x2 = np.minimum(a[:, None, 0] + a[:, None, 2], b[None, :, 0] + b[None, :, 2])
+    y2 = np.minimum(a[:, None, 1] + a[:, None, 3], b[None, :, 1] + b[None, :, 3])
     inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
-    return inter / (a[:, 2] * a[:, 3] + b[:, 2] * b[:, 3] - inter)
+    area_a = a[:, 2] * a[:, 3]
+    area_b = b[:, 2] * b[:, 3]
+    return inter / (area_a[:, None] + area_b[None, :] - inter)
+
+
+def _split_repeated_id(frames: np.ndarray, xywh: np.ndarray, original: int) -> tuple[
+    np.ndarray, np.ndarray
+]:
+    """Labels for all boxes of one id that repeats somewhere: 0 = the id itself, k > 0 = its
+    k-th new track, -1 = dropped double annotation. Boxes come in frame, then file order."""
+    labels = np.zeros(len(frames), np.int64)
+    prev_labels: np.ndarray = np.zeros(0, np.int64)
+    prev_boxes = np.zeros((0, 4))
+    created = 0
+    bounds = np.flatnonzero(np.r_[True, np.diff(frames) != 0, True])
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        boxes = xywh[a:b]
+        iou = _iou_matrix(boxes, boxes)
+        double = np.triu(iou >= DOUBLE_ANNOTATION_IOU, k=1).any(axis=0)  # close to an earlier box
+        labels[a:b][double] = -1
+        live = np.flatnonzero(~double)
+        frame_labels = np.full(len(live), -2, np.int64)  # -2: not assigned yet
+        if len(prev_labels):
+            overlap = _iou_matrix(boxes[live], prev_boxes)
+            rows, cols = linear_sum_assignment(-overlap)
+            ok = overlap[rows, cols] > 0
+            frame_labels[rows[ok]] = prev_labels[cols[ok]]
+        for k in np.flatnonzero(frame_labels == -2):  # file order
+            if 0 not in frame_labels:
+                frame_labels[k] = 0
+            else:
+                created += 1
+                frame_labels[k] = created
+        labels[a:b][live] = frame_labels
+        prev_labels, prev_boxes = frame_labels, boxes[live]
+    return labels, np.arange(1, created + 1)
 
 
 def resolve_duplicates(
@@ -215,59 +248,50 @@ def resolve_duplicates(
 ) -> tuple[Boxes, DuplicateReport]:
     """Make (frame, id) unique by one deterministic rule, and report what changed.
 
-    Within a frame, the first box (in file order) with an id keeps it. A repeat whose IoU with
-    that first box is >= 0.5 is a double annotation and is dropped. Any other repeat is a
-    distinct agent: each (original id, occurrence rank) pair gets one fresh id, numbered from
-    max_id + 1 in order of first appearance, so a repeated agent stays one track. Warns once
-    (DuplicateIdWarning) when anything changed.
+    For each id that appears twice in some frame, its boxes are followed frame by frame:
+    1. a box whose IoU with an earlier box (file order) of that id in the same frame is
+       >= 0.5 is a double annotation of the same agent: dropped;
+    2. the other boxes are matched (Hungarian on IoU > 0) to the boxes the id had in the
+       previous frame it appeared in, and continue their labels; so whichever box carries
+       on the id's track keeps the id, whatever its place in the file;
+    3. a box left over takes the id if no box of this frame has it, else a fresh id.
+    Fresh ids count up from max_id + 1, by first frame, then original id. TRAF53_7 has id 3
+    on two agents in frames 32-290: the long-lived one keeps 3, the other becomes one new
+    track. Warns once (DuplicateIdWarning) when anything changed.
     """
     n = len(boxes)
     if n < 2:
         return boxes, DuplicateReport(sequence)
-    position = np.arange(n)
-    order = np.lexsort((position, boxes.id, boxes.frame))
-    f, i = boxes.frame[order], boxes.id[order]
-    starts_group = np.r_[True, (np.diff(f) != 0) | (np.diff(i) != 0)]
-    group_start = np.maximum.accumulate(np.where(starts_group, position, 0))
-    rank = np.empty(n, np.int64)
-    rank[order] = position - group_start
-    first = np.empty(n, np.int64)
-    first[order] = order[group_start]
-    repeat = rank > 0
-    if not repeat.any():
+    key = boxes.frame * (int(boxes.id.max()) + 1) + boxes.id
+    _, counts = np.unique(key, return_counts=True)
+    if (counts < 2).all():
         return boxes, DuplicateReport(sequence)
+    uniq, inverse = np.unique(key, return_inverse=True)
+    repeated_ids = np.unique(boxes.id[(np.bincount(inverse) > 1)[inverse]])
 
-    iou = np.zeros(n)
-    iou[repeat] = _iou_pairs(boxes.xywh[repeat], boxes.xywh[first[repeat]])
-    drop = repeat & (iou >= DOUBLE_ANNOTATION_IOU)
-    relabel = repeat & ~drop
-
+    label = np.zeros(n, np.int64)
+    tracks = []  # (first frame, original id, local label, box indices)
+    for original in repeated_ids:
+        idx = np.flatnonzero(boxes.id == original)
+        idx = idx[np.argsort(boxes.frame[idx], kind="stable")]
+        local, created = _split_repeated_id(boxes.frame[idx], boxes.xywh[idx], int(original))
+        label[idx] = local
+        for k in created:
+            members = idx[local == k]
+            tracks.append((int(boxes.frame[members].min()), int(original), int(k), members))
     ids = boxes.id.copy()
-    new_ids: tuple[tuple[int, int, int, int], ...] = ()
-    if relabel.any():
-        key = ids[relabel] * (int(rank.max()) + 1) + rank[relabel]
-        unique_keys, first_seen, inverse, sizes = np.unique(
-            key, return_index=True, return_inverse=True, return_counts=True
-        )
-        appearance = np.argsort(np.argsort(first_seen, kind="stable"), kind="stable")
-        fresh = int(boxes.id.max()) + 1 + appearance
-        ids[relabel] = fresh[inverse]
-        by_appearance = np.argsort(first_seen, kind="stable")
-        members = np.flatnonzero(relabel)[first_seen[by_appearance]]
-        new_ids = tuple(
-            (int(boxes.id[m]), int(rank[m]), int(fresh[k]), int(sizes[k]))
-            for m, k in zip(members, by_appearance, strict=True)
-        )
-
+    new_ids = []
+    next_id = int(boxes.id.max()) + 1
+    for first_frame, original, _k, members in sorted(tracks, key=lambda t: t[:3]):
+        ids[members] = next_id
+        new_ids.append((original, next_id, len(members)))
+        next_id += 1
+    drop = label == -1
+    relabel = label > 0
     keep = ~drop
     fixed = Boxes(
-        boxes.frame[keep],
-        ids[keep],
-        boxes.xywh[keep],
-        boxes.conf[keep],
-        boxes.cls[keep],
-        boxes.vis[keep],
-        boxes.row[keep],
+        boxes.frame[keep], ids[keep], boxes.xywh[keep], boxes.conf[keep], boxes.cls[keep],
+        boxes.vis[keep], boxes.row[keep],
     )
     report = DuplicateReport(
         sequence,
@@ -275,7 +299,7 @@ def resolve_duplicates(
         relabelled=int(relabel.sum()),
         dropped_frames=tuple(int(x) for x in np.unique(boxes.frame[drop])),
         relabelled_frames=tuple(int(x) for x in np.unique(boxes.frame[relabel])),
-        new_ids=new_ids,
+        new_ids=tuple(new_ids),
     )
     if warn:
         warnings.warn(DuplicateIdWarning(report.summary()), stacklevel=2)

@@ -121,14 +121,15 @@ def test_duplicate_rule() -> None:
     with pytest.warns(DuplicateIdWarning) as caught:
         fixed, report = resolve_duplicates(boxes, "S")
     assert len(caught) == 1
-    # frame 1: second 5 is far -> (5, 1) -> new id 6. frame 2: second 5 overlaps (IoU 0.82)
-    # -> dropped; second 2 far -> (2, 1) -> new id 7 (appears after (5, 1)).
+    # frame 1: 5 near keeps 5, 5 far is another agent -> new id 6. frame 2: the second 5
+    # overlaps the first (IoU 0.82) -> dropped; 2 near continues 2, 2 far -> new id 7.
+    # frame 3: the one id-2 box is where track 7 was, so it continues 7, not 2.
     assert fixed.frame.tolist() == [1, 1, 1, 2, 2, 2, 3, 3]
-    assert fixed.id.tolist() == [5, 2, 6, 5, 2, 7, 5, 2]
-    assert (report.dropped, report.relabelled) == (1, 2)
-    assert report.dropped_frames == (2,) and report.relabelled_frames == (1, 2)
-    assert report.new_ids == ((5, 1, 6, 1), (2, 1, 7, 1))
-    assert "dropped 1" in str(caught[0].message) and "relabelled 2" in str(caught[0].message)
+    assert fixed.id.tolist() == [5, 2, 6, 5, 2, 7, 5, 7]
+    assert (report.dropped, report.relabelled) == (1, 3)
+    assert report.dropped_frames == (2,) and report.relabelled_frames == (1, 2, 3)
+    assert report.new_ids == ((5, 6, 1), (2, 7, 2))
+    assert "dropped 1" in str(caught[0].message) and "relabelled 3" in str(caught[0].message)
     order = np.lexsort((fixed.id, fixed.frame))
     same = (np.diff(fixed.frame[order]) == 0) & (np.diff(fixed.id[order]) == 0)
     assert not same.any()
@@ -163,11 +164,17 @@ def test_real_traf_sequences(shared_data: Path) -> None:
         if name == "TRAF53_7":
             assert (report.dropped, report.relabelled) == (0, 259)
             assert len(report.new_ids) == 1  # one new track
-            original, rank, new, count = report.new_ids[0]
-            assert (original, rank, count) == (3, 1, 259)
-            assert new == 84  # max id 83 + 1
+            original, new, count = report.new_ids[0]
+            assert (original, new, count) == (3, 84, 259)  # new id: max id 83 + 1
             assert report.relabelled_frames == tuple(range(32, 291))
             assert (seq.gt.id == new).sum() == 259
+            # id 3 stays on the long-lived agent: its box moves smoothly through the frames
+            # where the second agent appears (32) and leaves (291), never jumping across.
+            track = seq.gt.select(seq.gt.id == 3)
+            assert track.frame.tolist() == sorted(set(track.frame.tolist()))
+            centre = track.xywh[:, :2] + track.xywh[:, 2:] / 2
+            steps = np.abs(np.diff(centre, axis=0)).max(axis=1)
+            assert steps.max() < 10, steps.max()
         elif name == "TRAF53_1":
             assert (report.dropped, report.relabelled) == (1, 0)
             assert report.dropped_frames == (42,)
