@@ -282,7 +282,7 @@ def resolve_duplicates(
     ids = boxes.id.copy()
     new_ids = []
     next_id = int(boxes.id.max()) + 1
-    for first_frame, original, _k, members in sorted(tracks, key=lambda t: t[:3]):
+    for _first, original, _k, members in sorted(tracks, key=lambda t: t[:3]):
         ids[members] = next_id
         new_ids.append((original, next_id, len(members)))
         next_id += 1

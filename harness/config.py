@@ -52,7 +52,8 @@ def load_config(path: str | Path | None) -> Config:
         data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        raise DataError(path, f"not valid YAML: {exc}", None if line is None else line + 1) from None
+        where = None if line is None else line + 1
+        raise DataError(path, f"not valid YAML: {exc}", where) from None
     _expect(path, "top level", data, (dict,), "a mapping")
     _unknown(path, "", set(data), {"data_root", "datasets"})
     root = data.get("data_root")

@@ -1,1 +1,4 @@
-"""RoadTrack tracker core and motion models (arrays in, arrays out; never imports datasets or harness)."""
+"""RoadTrack tracker core and motion models.
+
+Arrays in, arrays out: this package never imports `datasets` or `harness`.
+"""
