@@ -94,13 +94,13 @@ def _describe_sequence(report: SequenceReport, seq: Sequence) -> None:
 
 
 def verify_sequence(
-    dataset: Dataset, root: str | Path, name: str, split: str = "train"
+    dataset: Dataset, root: str | Path, name: str, split: str = "train", fps: float | None = None
 ) -> SequenceReport:
     report = SequenceReport(dataset.name, split, name)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
         try:
-            _describe_sequence(report, dataset.load(root, name, split))
+            _describe_sequence(report, dataset.load(root, name, split, fps=fps))
         except DataError as exc:
             report.problems.append(str(exc))
     prefix = f"{name}: "  # warnings name their sequence; the report already does
@@ -119,15 +119,16 @@ def verify(
     dataset: str | Dataset,
     split: str = "train",
     sequences: list[str] | None = None,
+    fps: float | None = None,
 ) -> list[SequenceReport]:
     """Report every sequence of `dataset` under `root` (or the named ones), problems included.
 
     A missing dataset folder raises DataError (nothing to verify); anything wrong inside one
-    sequence is recorded in its report.
+    sequence is recorded in its report. `fps` overrides the frame rate (TRAF files have none).
     """
     ds = get_dataset(dataset) if isinstance(dataset, str) else dataset
     names = list(sequences) if sequences is not None else ds.sequences(root, split)
-    return [verify_sequence(ds, root, name, split) for name in names]
+    return [verify_sequence(ds, root, name, split, fps) for name in names]
 
 
 def reports_to_dicts(reports: list[SequenceReport]) -> list[dict]:

@@ -22,17 +22,28 @@ def _csv_list(text: str) -> list[str]:
 
 def _add_datasets(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("datasets", help="list the known datasets or verify one on disk")
-    dsub = p.add_subparsers(dest="datasets_command", required=True, metavar="{list,verify}")
+    dsub = p.add_subparsers(dest="datasets_command", required=True,
+                            metavar="{list,verify,export-traf}")
     lp = dsub.add_parser("list", help="known datasets and whether they are under the data root")
     lp.add_argument("--data-root", help="folder holding MOT15/, MOT17/, TRAF/ ... "
-                    "(default: $ROADTRACK_DATA, else ./data)")
+                    "(default: $ROADTRACK_DATA, else the config's data_root, else ./data)")
+    lp.add_argument("--config", help="harness config file (YAML), e.g. configs/default.yaml")
     vp = dsub.add_parser("verify", help="per sequence: frames, size, gt boxes and ids, density, "
                          "detections, images, and every problem found")
     vp.add_argument("dataset", help="dataset name, e.g. mot17, mot15, traf")
     vp.add_argument("--split", default="train", choices=["train", "test"])
     vp.add_argument("--sequences", type=_csv_list, help="comma-separated sequence names")
     vp.add_argument("--data-root", help="as for `datasets list`")
+    vp.add_argument("--config", help="harness config file (YAML): data_root, per-dataset fps")
+    vp.add_argument("--fps", type=float, help="frame rate where the files have none "
+                    "(TRAF; default: the config's, else 30)")
     vp.add_argument("--json", help="also write the report as JSON to this path")
+    ep = dsub.add_parser("export-traf", help="write TRAF's raw gt in MOTChallenge layout "
+                         "(<out>/TRAF/train/<SEQ>/{gt/gt.txt, seqinfo.ini})")
+    ep.add_argument("--data-root", help="folder holding TRAF/raw/ (as for `datasets list`)")
+    ep.add_argument("--config", help="harness config file (YAML)")
+    ep.add_argument("--fps", type=float, help="frame rate to record (default: config, else 30)")
+    ep.add_argument("--out", required=True, help="root to write TRAF/train/ under")
 
 
 def _add_score(sub: argparse._SubParsersAction) -> None:
@@ -93,17 +104,28 @@ def _version() -> str:
 
 def _cmd_datasets(args: argparse.Namespace) -> int:
     from roadtrack.datasets import registry
+    from roadtrack.datasets.traf import export_traf
     from roadtrack.datasets.verify import format_reports, reports_to_dicts, verify
 
+    from .config import load_config
+
+    config = load_config(args.config)
     if args.datasets_command == "list":
-        root = registry.resolve_data_root(args.data_root, must_exist=False)
+        root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=False)
         for name, dataset in sorted(registry.DATASETS.items()):
             here = "found" if root.is_dir() and dataset.available(root) else "not found"
             print(f"{name:<8} {here:<10} {dataset.describe()}")
         print(f"data root: {root}")
         return 0
-    root = registry.resolve_data_root(args.data_root)
-    reports = verify(root, args.dataset, split=args.split, sequences=args.sequences)
+    root = registry.resolve_data_root(args.data_root, config.data_root)
+    if args.datasets_command == "export-traf":
+        fps = args.fps or config.fps("traf")
+        written = export_traf(root, args.out, fps=fps)
+        print(f"wrote {len(written)} sequences under {Path(args.out) / 'TRAF' / 'train'}")
+        return 0
+    registry.get_dataset(args.dataset)  # an unknown name is an error before anything is read
+    fps = args.fps or config.fps(args.dataset)
+    reports = verify(root, args.dataset, split=args.split, sequences=args.sequences, fps=fps)
     print(format_reports(reports))
     if args.json:
         import json

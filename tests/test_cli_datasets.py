@@ -1,0 +1,89 @@
+"""`harness datasets list|verify|export-traf` and the config file behind them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from roadtrack.datasets.textio import DataError
+from roadtrack.harness.cli import main
+from roadtrack.harness.config import load_config
+
+
+def test_list_marks_what_is_under_the_data_root(shared_data: Path, capsys) -> None:
+    assert main(["datasets", "list", "--data-root", str(shared_data)]) == 0
+    lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line}
+    assert "found" in lines["mot17"].split()[1] and lines["mot16"].split()[1:3] == ["not", "found"]
+    assert lines["traf"].split()[1] == "found"
+
+
+def test_verify_reports_every_sequence_and_problem(shared_data: Path, tmp_path: Path,
+                                                   capsys) -> None:
+    out = tmp_path / "verify.json"
+    assert main(["datasets", "verify", "traf", "--data-root", str(shared_data), "--fps", "25",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "TRAF53_7" in text and "relabelled 259" in text and "dropped 1 double" in text
+    reports = {r["name"]: r for r in json.loads(out.read_text())}
+    assert len(reports) == 6 and reports["TRAF53_1"]["fps"] == 25.0
+    assert reports["TRAF29"]["frames"] == 3099
+
+
+def test_verify_unknown_dataset_and_missing_root(tmp_path: Path, capsys) -> None:
+    assert main(["datasets", "verify", "kitti99", "--data-root", str(tmp_path)]) == 2
+    assert "unknown dataset 'kitti99'" in capsys.readouterr().err
+    assert main(["datasets", "verify", "mot17", "--data-root", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err
+    assert "data root does not exist (taken from --data-root)" in err
+
+
+def test_config_supplies_data_root_and_fps(shared_data: Path, tmp_path: Path, capsys,
+                                           monkeypatch) -> None:
+    monkeypatch.delenv("ROADTRACK_DATA", raising=False)
+    config = tmp_path / "c.yaml"
+    config.write_text(f"data_root: {shared_data}\ndatasets:\n  traf:\n    fps: 12\n")
+    out = tmp_path / "v.json"
+    assert main(["datasets", "verify", "traf", "--config", str(config), "--sequences",
+                 "TRAF53_5", "--json", str(out)]) == 0
+    (report,) = json.loads(out.read_text())
+    assert report["fps"] == 12.0
+
+
+@pytest.mark.parametrize("text, message", [
+    ("data_rot: x\n", "unknown key 'data_rot'"),
+    ("datasets:\n  traf:\n    fsp: 3\n", "unknown key in datasets.traf: 'fsp'"),
+    ("datasets:\n  nope: {}\n", "unknown dataset 'nope'"),
+    ("datasets:\n  traf:\n    fps: fast\n", "datasets.traf.fps: expected a number"),
+    ("data_root: [1, 2]\n", "data_root: expected a folder path"),
+    ("data_root: x\n  bad: [\n", "not valid YAML"),
+])
+def test_config_errors_name_the_file_and_key(tmp_path: Path, text: str, message: str) -> None:
+    config = tmp_path / "bad.yaml"
+    config.write_text(text)
+    with pytest.raises(DataError) as exc:
+        load_config(config)
+    assert str(config) in str(exc.value) and message in str(exc.value)
+
+
+def test_shipped_config_is_valid() -> None:
+    config = load_config(Path(__file__).resolve().parents[1] / "configs/default.yaml")
+    assert config.fps("traf") == 30.0 and config.data_root.endswith("data")
+
+
+def test_export_traf_then_score_from_mot_layout(shared_data: Path, tmp_path: Path,
+                                                capsys) -> None:
+    assert main(["datasets", "export-traf", "--data-root", str(shared_data),
+                 "--out", str(tmp_path)]) == 0
+    assert "wrote 6 sequences" in capsys.readouterr().out
+    gt_root = tmp_path / "TRAF/train"
+    tracker = tmp_path / "perfect"
+    tracker.mkdir()
+    (tracker / "TRAF53_2.txt").write_text((gt_root / "TRAF53_2/gt/gt.txt").read_text())
+    out = tmp_path / "s.json"
+    assert main(["score", "--benchmark", "TRAF", "--gt-root", str(gt_root), "--tracker-dir",
+                 str(tracker), "--sequences", "TRAF53_2", "--json", str(out), "--quiet"]) == 0
+    combined = json.loads(out.read_text())["combined"]
+    assert combined["MOTA"] == 100.0 and combined["HOTA"] == pytest.approx(100.0)
+    assert combined["GT_Dets"] == 21746
