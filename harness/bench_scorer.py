@@ -1,7 +1,9 @@
 """Scorer benchmark: our scorer against TrackEval 1.3.0, same inputs, same numbers, one thread.
 
 Both sides are timed end to end (reading the files, preprocessing, CLEAR + Identity + HOTA),
-after one warm-up run (numba compilation excluded), median of `repeats`.
+after one warm-up run each (numba compilation excluded). The two alternate, repeat by repeat,
+so that the machine's noise hits both alike; the speed-up is the median of the per-repeat
+ratios, measured in the same run.
 """
 
 from __future__ import annotations
@@ -18,14 +20,10 @@ from .scoring import load_folder_inputs, score
 TRACKER = "Lif_T"
 
 
-def _median_seconds(fn, repeats: int) -> float:
-    fn()  # warm-up: numba kernels load from cache, files enter the page cache
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter_ns()
-        fn()
-        times.append((time.perf_counter_ns() - start) / 1e9)
-    return statistics.median(times)
+def _seconds(fn) -> float:
+    start = time.perf_counter_ns()
+    fn()
+    return (time.perf_counter_ns() - start) / 1e9
 
 
 def bench_scorer(data_root: Path, repeats: int = 3) -> dict:
@@ -38,11 +36,10 @@ def bench_scorer(data_root: Path, repeats: int = 3) -> dict:
         inputs = load_folder_inputs("MOT17", gt_root, tracker_dir)
         return score(inputs.sequences, rules)
 
-    result = ours()
+    result = ours()  # warm-up: numba kernels load from cache, files enter the page cache
     out = {
         "task": f"score {TRACKER} on MOT17 train (CLEAR + Identity + HOTA)",
         "sequences": len(result.sequences),
-        "ours_s": _median_seconds(ours, repeats),
         "repeats": repeats,
         "fingerprint": fingerprint(),
     }
@@ -56,21 +53,27 @@ def bench_scorer(data_root: Path, repeats: int = 3) -> dict:
         return trackeval_folder(rules, gt_root, tracker_dir, dict(lengths))
 
     try:
-        reference = theirs()
+        reference = theirs()  # warm-up
     except ModuleNotFoundError:
         note = "trackeval not installed (pip install --no-deps trackeval==1.3.0)"
-        return out | {"trackeval_s": None, "note": note}
-    same = summarize_trackeval(reference["COMBINED_SEQ"]) == {
-        k: result.combined[k] for k in summarize_trackeval(reference["COMBINED_SEQ"])
-    }
-    out["trackeval_s"] = _median_seconds(theirs, repeats)
-    out["speedup"] = out["trackeval_s"] / out["ours_s"]
+        ours_s = statistics.median(_seconds(ours) for _ in range(repeats))
+        return out | {"ours_s": ours_s, "trackeval_s": None, "note": note}
+    expected = summarize_trackeval(reference["COMBINED_SEQ"])
+    same = expected == {k: result.combined[k] for k in expected}
+    ours_s, theirs_s = [], []
+    for _ in range(repeats):
+        ours_s.append(_seconds(ours))
+        theirs_s.append(_seconds(theirs))
+    out["ours_s"] = statistics.median(ours_s)
+    out["trackeval_s"] = statistics.median(theirs_s)
+    out["speedup"] = statistics.median(t / o for t, o in zip(theirs_s, ours_s, strict=True))
     out["same_numbers"] = bool(same)
     return out
 
 
 def format_bench(result: dict) -> str:
-    lines = [result["task"], f"  sequences: {result['sequences']}, median of {result['repeats']}"]
+    lines = [result["task"],
+             f"  sequences: {result['sequences']}, median of {result['repeats']} alternating runs"]
     lines.append(f"  ours:      {result['ours_s']:.3f} s")
     if result.get("trackeval_s"):
         lines.append(f"  TrackEval: {result['trackeval_s']:.3f} s")

@@ -70,7 +70,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                    help="time our scorer against TrackEval 1.3.0 on the Lif_T MOT17 outputs")
     p.add_argument("--data-root", help="folder holding MOT17/ and reference/ "
                    "(default: $ROADTRACK_DATA, else ./data)")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--json", help="write the results as JSON here")
 
 
