@@ -18,7 +18,7 @@ import numpy as np
 
 from .boxes import Boxes
 from .notices import InferredInfoWarning
-from .textio import DataError
+from .textio import DataError, read_text
 
 SECTION = "Sequence"
 # seqinfo.ini key -> SeqInfo field. The integer keys are required; the others have defaults.
@@ -90,12 +90,7 @@ def _parse_error(exc: configparser.Error, text: str) -> tuple[int | None, str]:
 def read_seqinfo(path: str | Path) -> SeqInfo:
     """Parse a MOTChallenge `seqinfo.ini`; seqLength, imWidth, imHeight, frameRate are required."""
     path = Path(path)
-    if not path.is_file():
-        raise DataError(path, "file not found" if not path.exists() else "is not a file")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(path, f"not a text file ({exc.reason})") from None
+    text = read_text(path)
     parser = configparser.ConfigParser(interpolation=None)
     try:
         parser.read_string(text, source=str(path))

@@ -49,6 +49,18 @@ class Table:
         return DataError(self.path, message, self.line_of(int(row)))
 
 
+def read_text(path: Path) -> str:
+    """A data file's text (BOM dropped), or a DataError saying why it cannot be read."""
+    if path.is_dir():
+        raise DataError(path, "is a folder, expected a text file")
+    if not path.is_file():
+        raise DataError(path, "is not a file" if path.exists() else "file not found")
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(path, f"not a text file ({exc.reason})") from None
+
+
 def _delimiter(text: str) -> str | None:
     """',' if the first non-blank line has a comma, else None (any whitespace)."""
     start = 0
@@ -109,14 +121,7 @@ def read_table(
     nothing for a sequence wrote a valid, empty file).
     """
     path = Path(path)
-    if not path.exists():
-        raise DataError(path, "file not found")
-    if path.is_dir():
-        raise DataError(path, "is a folder, expected a text file")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(path, f"not a text file ({exc.reason})") from None
+    text = read_text(path)
     if not text.strip():
         if allow_empty:
             return Table(path, np.zeros((0, max_cols)), np.zeros(0, np.int64), text)

@@ -25,7 +25,7 @@ from .notices import DuplicateIdWarning, MissingFramesWarning, frame_ranges
 from .rules import rules_for
 from .seqinfo import SeqInfo, infer_seqinfo
 from .sequence import Sequence
-from .textio import DataError
+from .textio import DataError, read_text
 
 BENCHMARK = "TRAF"
 RAW_SUFFIX = "_gt.txt"
@@ -61,12 +61,7 @@ def read_traf_raw(path: str | Path) -> Boxes:
     `Boxes.row` is the index of the data line each box came from.
     """
     path = Path(path)
-    if not path.is_file():
-        raise DataError(path, "file not found" if not path.exists() else "is not a file")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(path, f"not a text file ({exc.reason})") from None
+    text = read_text(path)
     numbers = [n for n, raw in enumerate(text.splitlines(), start=1) if raw.strip()]
     if not numbers:
         raise DataError(path, "file is empty")

@@ -57,34 +57,32 @@ def _assert_identical(ours: dict, theirs: dict, where: str) -> None:
     assert not mismatched, f"{where}: differs from TrackEval: {mismatched}"
 
 
-def test_cem_identical_to_trackeval(shared_data: Path, reference) -> None:
-    inputs = _cem(shared_data)
-    ours = score(inputs, rules_for("MOT15"))
+def _assert_folder_identical(reference, benchmark: str, gt_root: Path, tracker_dir: Path,
+                             names: list[str] | None = None):
+    """Score the files with both scorers; every sequence and the combination must be equal."""
+    inputs = load_folder_inputs(benchmark, gt_root, tracker_dir, names).sequences
+    ours = score(inputs, rules_for(benchmark))
     theirs = reference.trackeval_folder(
-        rules_for("MOT15"), shared_data / "MOT15/train", shared_data / "reference/CEM",
-        {s.name: s.length for s in inputs},
+        rules_for(benchmark), gt_root, tracker_dir, {s.name: s.length for s in inputs}
     )
-    for seq in DEVKIT_CEM:
-        _assert_identical(ours.sequences[seq], reference.summarize_trackeval(theirs[seq]), seq)
+    for seq in inputs:
+        expected = reference.summarize_trackeval(theirs[seq.name])
+        _assert_identical(ours.sequences[seq.name], expected, seq.name)
     combined = reference.summarize_trackeval(theirs["COMBINED_SEQ"])
     _assert_identical(ours.combined, combined, "combined")
+    return ours
+
+
+def test_cem_identical_to_trackeval(shared_data: Path, reference) -> None:
+    _assert_folder_identical(reference, "MOT15", shared_data / "MOT15/train",
+                             shared_data / "reference/CEM", list(DEVKIT_CEM))
 
 
 def test_lif_t_mot17_identical_to_trackeval(shared_data: Path, reference) -> None:
     """Seven MOT17 sequences with distractor preprocessing, every metric, and the combination."""
-    inputs = load_folder_inputs(
-        "MOT17", shared_data / "MOT17/train", shared_data / "reference/Lif_T"
-    ).sequences
-    assert sorted(s.name for s in inputs) == LIF_T_SEQUENCES
-    ours = score(inputs, rules_for("MOT17"))
-    theirs = reference.trackeval_folder(
-        rules_for("MOT17"), shared_data / "MOT17/train", shared_data / "reference/Lif_T",
-        {s.name: s.length for s in inputs},
-    )
-    for seq in LIF_T_SEQUENCES:
-        _assert_identical(ours.sequences[seq], reference.summarize_trackeval(theirs[seq]), seq)
-    combined = reference.summarize_trackeval(theirs["COMBINED_SEQ"])
-    _assert_identical(ours.combined, combined, "combined")
+    ours = _assert_folder_identical(reference, "MOT17", shared_data / "MOT17/train",
+                                    shared_data / "reference/Lif_T")
+    assert sorted(ours.sequences) == LIF_T_SEQUENCES
     # Published Lif_T MOT17 train figures are around MOTA 66, IDF1 72: a sanity anchor.
     assert round(ours.combined["MOTA"], 1) == 66.1 and round(ours.combined["IDF1"], 1) == 72.1
 
