@@ -10,10 +10,12 @@ Every check failure raises DataError naming the file and line.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_text_atomic
 from .boxes import Boxes
 from .textio import DataError, Table, read_table
 
@@ -135,11 +137,7 @@ def write_results(path: str | Path, boxes: Boxes) -> None:
 
     Written to a temporary file, then renamed, so an interrupted run never leaves half a file.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as out:
-        rows = zip(boxes.frame, boxes.id, boxes.xywh, boxes.conf, strict=True)
-        for f, i, (x, y, w, h), c in rows:
-            out.write(f"{f},{i},{x:.3f},{y:.3f},{w:.3f},{h:.3f},{c:.6g},-1,-1,-1\n")
-    tmp.replace(path)
+    rows = np.column_stack([boxes.frame, boxes.id, boxes.xywh, boxes.conf])
+    text = io.StringIO()
+    np.savetxt(text, rows, fmt="%d,%d,%.3f,%.3f,%.3f,%.3f,%.6g,-1,-1,-1")
+    write_text_atomic(path, text.getvalue())

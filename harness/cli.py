@@ -130,9 +130,9 @@ def _cmd_datasets(args: argparse.Namespace) -> int:
     if args.json:
         import json
 
-        from .report import _atomic_write
+        from roadtrack.datasets.atomic import write_text_atomic
 
-        _atomic_write(args.json, json.dumps(reports_to_dicts(reports), indent=2) + "\n")
+        write_text_atomic(args.json, json.dumps(reports_to_dicts(reports), indent=2) + "\n")
     return 0
 
 
@@ -167,9 +167,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         import json
 
-        from .report import _atomic_write
+        from roadtrack.datasets.atomic import write_text_atomic
 
-        _atomic_write(args.json, json.dumps(result, indent=2) + "\n")
+        write_text_atomic(args.json, json.dumps(result, indent=2) + "\n")
     return 0
 
 

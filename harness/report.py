@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import pandas as pd
+
+from roadtrack.datasets.atomic import write_text_atomic
 
 from .scoring import COLUMNS, Scores
 
@@ -41,18 +42,10 @@ def format_table(scores: Scores) -> str:
     return text
 
 
-def _atomic_write(path: str | Path, text: str) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-
-
 def write_json(scores: Scores, path: str | Path, extra: dict | None = None) -> None:
     payload = scores.to_json() | (extra or {})
-    _atomic_write(path, json.dumps(payload, indent=2, sort_keys=False) + "\n")
+    write_text_atomic(path, json.dumps(payload, indent=2, sort_keys=False) + "\n")
 
 
 def write_csv(scores: Scores, path: str | Path) -> None:
-    _atomic_write(path, score_frame(scores).to_csv(float_format="%.6f"))
+    write_text_atomic(path, score_frame(scores).to_csv(float_format="%.6f"))

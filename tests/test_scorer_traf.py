@@ -66,7 +66,8 @@ def test_score_traf_raw_gt_folder_from_cli(shared_data: Path, tmp_path: Path,
                "--tracker-dir", str(tmp_path), "--sequences", "TRAF53_1,TRAF53_7",
                "--json", str(tmp_path / "s.json"), "--quiet"])
     assert rc == 0
-    inputs = load_folder_inputs("TRAF", shared_data / "TRAF/raw", tmp_path, ["TRAF53_7"])
+    with pytest.warns(UserWarning, match="relabelled 259"):
+        inputs = load_folder_inputs("TRAF", shared_data / "TRAF/raw", tmp_path, ["TRAF53_7"])
     (seq,) = inputs.sequences
     # 259 relabelled boxes stay gt (a distinct agent), so GT_Dets counts every line's boxes
     raw_boxes = sum(int(line.split(",")[1]) for line in
