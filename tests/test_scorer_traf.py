@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -66,8 +67,10 @@ def test_score_traf_raw_gt_folder_from_cli(shared_data: Path, tmp_path: Path,
                "--tracker-dir", str(tmp_path), "--sequences", "TRAF53_1,TRAF53_7",
                "--json", str(tmp_path / "s.json"), "--quiet"])
     assert rc == 0
-    with pytest.warns(UserWarning, match="relabelled 259"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         inputs = load_folder_inputs("TRAF", shared_data / "TRAF/raw", tmp_path, ["TRAF53_7"])
+    assert any("relabelled 259" in str(w.message) for w in caught)
     (seq,) = inputs.sequences
     # 259 relabelled boxes stay gt (a distinct agent), so GT_Dets counts every line's boxes
     raw_boxes = sum(int(line.split(",")[1]) for line in
