@@ -11,13 +11,13 @@ THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_
 
 install: $(STAMP)
 
-# trackeval is a test-only reference, installed with --no-deps: it hard-requires
-# opencv-python, which clashes with the headless build we depend on.
+# Test-only references, installed with --no-deps: trackeval hard-requires opencv-python (it
+# clashes with our headless build), pyrvo an unrelated simulator, filterpy matplotlib.
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[dev]'
-	$(PY) -m pip install -q --no-deps trackeval==1.3.0
+	$(PY) -m pip install -q --no-deps trackeval==1.3.0 pyrvo==0.4.3 filterpy==2.0.0
 	touch $(STAMP)
 
 demo: install

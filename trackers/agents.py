@@ -1,0 +1,56 @@
+"""Agent types of heterogeneous traffic and how a track gets one (shared/docs/simcai.md).
+
+Types come from the detector's class where there is one (COCO ids below), else `unknown`,
+which has generic parameters. Per-type parameters (radius factor, max speed, interaction
+distances) live with the motion models that use them.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+
+class AgentType(IntEnum):
+    UNKNOWN = 0
+    PEDESTRIAN = 1
+    BICYCLE = 2
+    TWO_WHEELER = 3  # motorcycle, scooter
+    THREE_WHEELER = 4  # auto-rickshaw
+    CAR = 5
+    BUS_TRUCK = 6
+
+
+AGENT_TYPES = tuple(t.name.lower() for t in AgentType)
+
+# COCO category ids (as torchvision's detectors number them) -> agent type.
+COCO_TO_AGENT = {
+    1: AgentType.PEDESTRIAN,  # person
+    2: AgentType.BICYCLE,
+    3: AgentType.CAR,
+    4: AgentType.TWO_WHEELER,  # motorcycle
+    6: AgentType.BUS_TRUCK,  # bus
+    8: AgentType.BUS_TRUCK,  # truck
+}
+
+
+def agent_types_from_classes(classes: np.ndarray, mapping: dict[int, AgentType] | None = None
+                             ) -> np.ndarray:
+    """Agent type per detection from a class id column (-1 or unmapped: UNKNOWN)."""
+    mapping = COCO_TO_AGENT if mapping is None else mapping
+    lookup = np.zeros(max(mapping, default=0) + 2, np.int64)
+    for cls, agent in mapping.items():
+        lookup[cls] = int(agent)
+    classes = np.asarray(classes, np.int64)
+    known = (classes >= 0) & (classes < len(lookup))
+    out = np.zeros(len(classes), np.int64)
+    out[known] = lookup[classes[known]]
+    return out
+
+
+def parse_agent_type(name: str) -> AgentType:
+    try:
+        return AgentType[name.upper()]
+    except KeyError:
+        raise ValueError(f"unknown agent type {name!r}; known: {', '.join(AGENT_TYPES)}") from None

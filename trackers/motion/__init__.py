@@ -1,0 +1,6 @@
+"""Motion models, one file each, registered by name (`get_motion_model("simcai")`)."""
+
+from . import constvel  # noqa: F401  (registers)
+from .base import MOTION_MODELS, MotionModel, MotionState, get_motion_model
+
+__all__ = ["MOTION_MODELS", "MotionModel", "MotionState", "get_motion_model"]

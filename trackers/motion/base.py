@@ -1,0 +1,76 @@
+"""The motion model interface: all tracks at once in, one predicted velocity per track out.
+
+A motion model is a pure function of arrays. Models that remember something between frames
+(SimCAI's intent counters) take it in and hand it back as `carry`; the tracker keeps it. Models
+register by subclassing with a `name`, and their constructor's keyword arguments (with
+defaults and units documented) are their config schema.
+
+Units: positions and sizes in pixels, velocities in pixels per frame, `dt` = 1 frame, unless a
+model documents otherwise.
+"""
+
+from __future__ import annotations
+
+import inspect
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MotionState:
+    """The tracks at time t, as the Kalman filter sees them (n tracks, any order)."""
+
+    ids: np.ndarray  # (n,) int64 track ids: stable across frames, break exact ties
+    positions: np.ndarray  # (n, 2) box centres (x + w/2, y + h/2), px
+    velocities: np.ndarray  # (n, 2) filter velocities, px/frame
+    sizes: np.ndarray  # (n, 2) box width, height, px
+    types: np.ndarray  # (n,) int64 AgentType
+    dt: float = 1.0  # frames per step
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @staticmethod
+    def empty() -> MotionState:
+        z2 = np.zeros((0, 2))
+        return MotionState(np.zeros(0, np.int64), z2, z2, z2, np.zeros(0, np.int64))
+
+
+MOTION_MODELS: dict[str, type[MotionModel]] = {}
+
+
+class MotionModel(ABC):
+    """Predict every track's velocity for t + dt from the joint state at t."""
+
+    name: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if not inspect.isabstract(cls):
+            MOTION_MODELS[cls.name] = cls
+
+    def initial_carry(self) -> Any:
+        """What the model remembers before the first frame (None for memoryless models)."""
+        return None
+
+    @abstractmethod
+    def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, Any]:
+        """(velocities (n, 2) px/frame, carry for the next frame)."""
+
+
+def get_motion_model(name: str, **params: Any) -> MotionModel:
+    """Instantiate a registered model; unknown names and parameters are clear errors."""
+    try:
+        cls = MOTION_MODELS[name.lower()]
+    except KeyError:
+        known = ", ".join(sorted(MOTION_MODELS))
+        raise ValueError(f"unknown motion model {name!r}; known: {known}") from None
+    accepted = set(inspect.signature(cls).parameters)
+    unknown = sorted(set(params) - accepted)
+    if unknown:
+        raise ValueError(f"motion model {name!r} has no parameter {unknown[0]!r}; "
+                         f"it takes: {', '.join(sorted(accepted)) or 'none'}")
+    return cls(**params)
