@@ -5,13 +5,19 @@ Exit codes: 0 success, 2 bad input (message on stderr, nothing half-written), 1 
 
 from __future__ import annotations
 
-import argparse
+import os
 import sys
-import warnings
-from collections.abc import Sequence as Seq
-from pathlib import Path
 
-from roadtrack.datasets.textio import DataError
+if len(sys.argv) > 1 and sys.argv[1] == "bench":  # timings run on one thread (conventions.md)
+    for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import warnings  # noqa: E402
+from collections.abc import Sequence as Seq  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from roadtrack.datasets.textio import DataError  # noqa: E402
 
 EXIT_BAD_INPUT = 2
 
@@ -64,14 +70,59 @@ def _add_score(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="do not print the table")
 
 
+def _params(text: str) -> dict:
+    """'a=1,b=x' -> {'a': 1, 'b': 'x'} (values read as YAML scalars)."""
+    import yaml
+
+    out = {}
+    for item in _csv_list(text):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def _add_tracking_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--dataset", help="dataset name (harness datasets list)")
+    p.add_argument("--sequences", type=_csv_list, help="comma-separated subset of sequences")
+    p.add_argument("--detections", help="public[:FILE] (the sequence's det/FILE, default "
+                   "det.txt) or gt-noise (simulated from gt); default: public if the "
+                   "sequence has det/, else gt-noise")
+    p.add_argument("--min-score", type=float, help="drop detections scoring below this")
+    p.add_argument("--tracker-param", type=_params, default={}, metavar="K=V,...",
+                   help="tracker parameters, e.g. n_init=3,max_age=30 (trackers/tracker.py)")
+    p.add_argument("--data-root", help="folder holding the datasets "
+                   "(default: $ROADTRACK_DATA, else the config's data_root, else ./data)")
+    p.add_argument("--config", help="harness config file (YAML)")
+    p.add_argument("--json", help="write the results as JSON here")
+
+
+def _add_run(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="track a dataset with a motion model, write MOTChallenge "
+                       "outputs, score them, print the table with FPS")
+    p.add_argument("--motion", required=True, help="motion model: constvel, socialforce, "
+                   "rvo, simcai")
+    p.add_argument("--motion-param", type=_params, default={}, metavar="K=V,...",
+                   help="motion model parameters (see the model's docstring)")
+    p.add_argument("--split", default="train", choices=["train", "test"])
+    p.add_argument("--out", default="results/runs", help="where tracker outputs go "
+                   "(<out>/<BENCH>-<split>/roadtrack-<motion>/data/<SEQ>.txt)")
+    p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
+    p.add_argument("--seed", type=int, default=0, help="seed of simulated detections")
+    _add_tracking_options(p)
+
+
 def _add_bench(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="benchmarks (single thread, median of repeats)")
+    p = sub.add_parser("bench", help="benchmarks: tracker-only FPS per stage and motion model, "
+                       "or the scorer (single thread)")
     p.add_argument("--scorer", action="store_true",
                    help="time our scorer against TrackEval 1.3.0 on the Lif_T MOT17 outputs")
-    p.add_argument("--data-root", help="folder holding MOT17/ and reference/ "
-                   "(default: $ROADTRACK_DATA, else ./data)")
-    p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--json", help="write the results as JSON here")
+    p.add_argument("--motion", type=_csv_list, help="motion models to time, e.g. "
+                   "constvel,simcai (with --dataset)")
+    p.add_argument("--repeats", type=int, default=None,
+                   help="timed runs after a warm-up (default: 5 for --scorer, 3 for --motion)")
+    _add_tracking_options(p)
 
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:
@@ -88,6 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="<command>")
     _add_datasets(sub)
     _add_score(sub)
+    _add_run(sub)
     _add_bench(sub)
     _add_demo(sub)
     return parser
@@ -154,16 +206,69 @@ def _cmd_score(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
-    if not args.scorer:
-        raise ValueError("say what to benchmark: --scorer")
+def _data_root(args: argparse.Namespace):
     from roadtrack.datasets import registry
 
-    from .bench_scorer import bench_scorer, format_bench
+    from .config import load_config
 
-    root = registry.resolve_data_root(args.data_root)
-    result = bench_scorer(root, repeats=args.repeats)
-    print(format_bench(result))
+    config = load_config(args.config)
+    return registry.resolve_data_root(args.data_root, config.data_root), config
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .experiment import run_dataset
+    from .report import format_table, write_json
+
+    if not args.dataset:
+        raise ValueError("--dataset is required")
+    root, config = _data_root(args)
+    report = run_dataset(
+        args.dataset, root, args.motion, sequences=args.sequences, split=args.split,
+        detections=args.detections, min_score=args.min_score,
+        motion_params=args.motion_param, tracker_params=args.tracker_param,
+        out=Path(args.out), fps=args.fps or config.fps(args.dataset), seed=args.seed,
+    )
+    fps = report.fps()
+    for name, row in report.scores.sequences.items():
+        row["FPS"] = fps[name]
+    if report.scores.combined:
+        report.scores.combined["FPS"] = fps["combined"]
+    print(f"{report.motion} on {report.dataset}: {len(report.results)} sequences")
+    print(format_table(report.scores))
+    if report.outputs_dir:
+        print(f"outputs: {report.outputs_dir}")
+    if args.json:
+        write_json(report.scores, args.json, {"fps": fps})
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.scorer == bool(args.motion):
+        raise ValueError("say what to benchmark: --scorer, or --motion M[,M...] --dataset D")
+    root, _config = _data_root(args)
+    if args.motion:
+        from .experiment import bench_dataset
+        from .fingerprint import fingerprint
+
+        if not args.dataset:
+            raise ValueError("--motion needs --dataset")
+        results = bench_dataset(
+            args.dataset, root, args.motion, sequences=args.sequences,
+            detections=args.detections, min_score=args.min_score, repeats=args.repeats or 3,
+            tracker_params=args.tracker_param,
+        )
+        for r in results:
+            ratio = r.get("fps_ratio_to_constvel")
+            print(f"{r['motion']:<12} {r['dataset']:<6} {r['frames']:>6} frames "
+                  f"{r['agents_per_frame']:6.1f} det/frame {r['fps']:9.0f} FPS"
+                  + (f"  x{ratio:.2f} constvel" if ratio is not None else "")
+                  + "  stages ms: " + " ".join(f"{k} {v:.3f}" for k, v in r["stages_ms"].items()))
+        result = {"results": results, "fingerprint": fingerprint()}
+    else:
+        from .bench_scorer import bench_scorer, format_bench
+
+        result = bench_scorer(root, repeats=args.repeats or 5)
+        print(format_bench(result))
     if args.json:
         import json
 
@@ -184,7 +289,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"datasets": _cmd_datasets, "score": _cmd_score, "bench": _cmd_bench, "demo": _cmd_demo}
+COMMANDS = {
+    "datasets": _cmd_datasets, "score": _cmd_score, "run": _cmd_run, "bench": _cmd_bench,
+    "demo": _cmd_demo,
+}
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -15,7 +15,11 @@ COMBINED = "COMBINED"
 COUNT_COLUMNS = {"MT", "PT", "ML", "FP", "FN", "IDSW", "Frag", "GT_Dets", "GT_IDs"}
 
 
-def score_frame(scores: Scores, columns: tuple[str, ...] = COLUMNS) -> pd.DataFrame:
+EXTRA_COLUMNS = ("FPS",)  # added by `harness run`
+
+
+def score_frame(scores: Scores, columns: tuple[str, ...] = COLUMNS + EXTRA_COLUMNS
+                ) -> pd.DataFrame:
     """One row per sequence plus the combined row; columns in `harness score`'s order."""
     rows = dict(scores.sequences)
     if scores.combined:
@@ -31,7 +35,7 @@ def format_table(scores: Scores) -> str:
     frame = score_frame(scores)
     text = "no sequence with public ground truth to score" if frame.empty else frame.to_string(
         formatters={
-            c: (lambda v: f"{int(v)}") if c in COUNT_COLUMNS else (lambda v: f"{v:.1f}")
+            c: (lambda v: f"{int(v)}") if c in COUNT_COLUMNS | {"FPS"} else (lambda v: f"{v:.1f}")
             for c in frame.columns
         }
     )

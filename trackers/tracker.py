@@ -1,0 +1,243 @@
+"""RoadTrack: online tracking by detection with a swappable motion model.
+
+Each frame (paper, Section IV; shared/docs/simcai.md):
+1. predict: the motion model gives every track's velocity from the joint state; the batched
+   Kalman filter moves the tracks with it;
+2. cost: detections are gated to a circle around each predicted centre (radius `gate` box
+   heights: the paper's H_i), cost = lambda1 * cosine distance of appearance features +
+   (1 - lambda1) * (1 - IoU);
+3. assignment: Hungarian (scipy), pairs above `max_cost` rejected. With `low_score` set,
+   tracks left unmatched get a second round against the low-scoring detections (ByteTrack's
+   idea: occluded agents are often detected with low confidence), IoU only;
+4. update: Kalman update of matched tracks, birth after `n_init` consecutive hits, death
+   after `max_age` missed frames (tentative tracks die at their first miss).
+Only confirmed tracks matched in this frame are output, unless `output_coasting`.
+
+All track data live in arrays (no per-track objects), so every step is a handful of array
+operations whatever the number of tracks.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from . import kalman
+from .motion.base import MotionModel, MotionState
+
+STAGES = ("predict", "cost", "assignment", "update")
+INFEASIBLE = 1e6
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Tracker parameters. Units: frames, box heights, scores as the detector gives them."""
+
+    n_init: int = 3  # consecutive matched frames before a track is confirmed (output)
+    max_age: int = 30  # frames a confirmed track may go unmatched before it is deleted
+    gate: float = 2.0  # gating radius around the predicted centre, in predicted box heights
+    max_cost: float = 0.7  # reject matches above this cost (with lambda1 = 0: IoU < 0.3)
+    lambda_appearance: float = 0.0  # lambda1; used only when features are given
+    min_score: float = -np.inf  # detections below are ignored entirely
+    high_score: float | None = None  # if set: only detections >= it start tracks and match
+    #                                   first; the rest (>= min_score) match in a second round
+    low_max_cost: float = 0.5  # cost threshold of that second round (IoU only)
+    output_coasting: bool = False  # also output confirmed tracks predicted without a match
+    output: str = "filter"  # "filter": the updated Kalman box; "detection": the matched box
+
+    def __post_init__(self) -> None:
+        if self.n_init < 1 or self.max_age < 0:
+            raise ValueError("n_init must be >= 1 and max_age >= 0")
+        if not 0 <= self.lambda_appearance <= 1:
+            raise ValueError("lambda_appearance must be in [0, 1]")
+        if self.output not in ("filter", "detection"):
+            raise ValueError("output must be 'filter' or 'detection'")
+
+
+def iou_matrix(a_xywh: np.ndarray, b_xywh: np.ndarray) -> np.ndarray:
+    """IoU of every box in a with every box in b (x, y, w, h)."""
+    ax1, ay1 = a_xywh[:, 0:1], a_xywh[:, 1:2]
+    ax2, ay2 = ax1 + a_xywh[:, 2:3], ay1 + a_xywh[:, 3:4]
+    bx1, by1 = b_xywh[:, 0], b_xywh[:, 1]
+    bx2, by2 = bx1 + b_xywh[:, 2], by1 + b_xywh[:, 3]
+    iw = np.clip(np.minimum(ax2, bx2) - np.maximum(ax1, bx1), 0, None)
+    ih = np.clip(np.minimum(ay2, by2) - np.maximum(ay1, by1), 0, None)
+    inter = iw * ih
+    union = a_xywh[:, 2:3] * a_xywh[:, 3:4] + b_xywh[:, 2] * b_xywh[:, 3] - inter
+    return inter / np.maximum(union, 1e-12)
+
+
+@dataclass
+class Tracks:
+    """Every live track, column by column."""
+
+    ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    mean: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))
+    cov: np.ndarray = field(default_factory=lambda: np.zeros((0, 8, 8)))
+    hits: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    misses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    confirmed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    types: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    features: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def keep(self, mask: np.ndarray) -> None:
+        for name in ("ids", "mean", "cov", "hits", "misses", "confirmed", "types"):
+            setattr(self, name, getattr(self, name)[mask])
+        if self.features is not None:
+            self.features = self.features[mask]
+
+    def append(self, other: Tracks) -> None:
+        for name in ("ids", "mean", "cov", "hits", "misses", "confirmed", "types"):
+            setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+        if other.features is not None:
+            self.features = (other.features if self.features is None or not len(self.ids)
+                             else np.concatenate([self.features, other.features]))
+
+
+def _normalise(features: np.ndarray) -> np.ndarray:
+    return features / np.maximum(np.linalg.norm(features, axis=1, keepdims=True), 1e-12)
+
+
+class RoadTrack:
+    """The tracker. `update` takes one frame's detections and returns the tracks to output."""
+
+    def __init__(self, motion: MotionModel, config: TrackerConfig | None = None,
+                 **overrides: Any) -> None:
+        self.motion = motion
+        base = config or TrackerConfig()
+        self.config = TrackerConfig(**{**base.__dict__, **overrides})
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracks = Tracks()
+        self.carry = self.motion.initial_carry()
+        self.next_id = 1
+        self.timings: dict[str, list[int]] = {stage: [] for stage in STAGES}
+
+    # -- the four stages -----------------------------------------------------------------
+
+    def _predict(self) -> None:
+        t = self.tracks
+        if not len(t):
+            return
+        state = MotionState(
+            ids=t.ids, positions=t.mean[:, 0:2], velocities=t.mean[:, 4:6],
+            sizes=np.column_stack([t.mean[:, 2] * t.mean[:, 3], t.mean[:, 3]]), types=t.types,
+        )
+        velocity, self.carry = self.motion.predict(state, self.carry)
+        t.mean, t.cov = kalman.predict(t.mean, t.cov, velocity)
+
+    def _cost(self, boxes: np.ndarray, features: np.ndarray | None) -> np.ndarray:
+        t = self.tracks
+        predicted = kalman.xyah_to_xywh(t.mean[:, :4])
+        cost = 1.0 - iou_matrix(predicted, boxes)
+        lam = self.config.lambda_appearance
+        if lam > 0 and features is not None and t.features is not None:
+            cosine = 1.0 - t.features @ _normalise(features).T
+            cost = lam * cosine + (1 - lam) * cost
+        centres = boxes[:, :2] + boxes[:, 2:] / 2
+        offset = t.mean[:, None, 0:2] - centres[None, :, :]
+        radius = self.config.gate * t.mean[:, 3]
+        outside = (offset**2).sum(axis=2) > (radius**2)[:, None]
+        cost[outside] = INFEASIBLE
+        return cost
+
+    @staticmethod
+    def _assign(cost: np.ndarray, max_cost: float) -> tuple[np.ndarray, np.ndarray]:
+        if cost.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        rows, cols = linear_sum_assignment(cost)
+        ok = cost[rows, cols] <= max_cost
+        return rows[ok], cols[ok]
+
+    def _update(self, boxes: np.ndarray, types: np.ndarray, features: np.ndarray | None,
+                rows: np.ndarray, cols: np.ndarray, births: np.ndarray) -> None:
+        t, cfg = self.tracks, self.config
+        matched = np.zeros(len(t), bool)
+        matched[rows] = True
+        if len(rows):
+            mean, cov = kalman.update(t.mean[rows], t.cov[rows], kalman.xywh_to_xyah(boxes[cols]))
+            t.mean[rows], t.cov[rows] = mean, cov
+            t.types[rows] = types[cols]
+            if features is not None and t.features is not None:
+                t.features[rows] = _normalise(features[cols])
+        t.hits = np.where(matched, t.hits + 1, 0)
+        t.misses = np.where(matched, 0, t.misses + 1)
+        t.confirmed |= t.hits >= cfg.n_init
+        alive = matched | (t.confirmed & (t.misses <= cfg.max_age))
+        self._last_box = np.full((len(t), 4), np.nan)
+        self._last_box[rows] = boxes[cols]
+        t.keep(alive)
+        self._last_box = self._last_box[alive]
+        if len(births):
+            mean, cov = kalman.initiate(kalman.xywh_to_xyah(boxes[births]))
+            n = len(births)
+            born = Tracks(
+                ids=np.arange(self.next_id, self.next_id + n), mean=mean, cov=cov,
+                hits=np.ones(n, np.int64), misses=np.zeros(n, np.int64),
+                confirmed=np.full(n, cfg.n_init <= 1), types=types[births].astype(np.int64),
+                features=None if features is None else _normalise(features[births]),
+            )
+            self.next_id += n
+            t.append(born)
+            self._last_box = np.vstack([self._last_box, boxes[births]])
+
+    # -- one frame -----------------------------------------------------------------------
+
+    def update(self, boxes: np.ndarray, scores: np.ndarray | None = None,
+               types: np.ndarray | None = None, features: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """Track one frame: detections (m, 4) xywh -> (ids (k,), boxes (k, 4) xywh)."""
+        cfg = self.config
+        boxes = np.asarray(boxes, np.float64).reshape(-1, 4)
+        m = len(boxes)
+        scores = np.ones(m) if scores is None else np.asarray(scores, np.float64)
+        types = np.zeros(m, np.int64) if types is None else np.asarray(types, np.int64)
+        keep = scores >= cfg.min_score
+        if not keep.all():
+            boxes, scores, types = boxes[keep], scores[keep], types[keep]
+            features = None if features is None else features[keep]
+        if features is not None and self.tracks.features is None and not len(self.tracks):
+            self.tracks.features = np.zeros((0, features.shape[1]))
+        clock = time.perf_counter_ns
+
+        t0 = clock()
+        self._predict()
+        t1 = clock()
+        high = np.ones(len(boxes), bool) if cfg.high_score is None else scores >= cfg.high_score
+        hi = np.flatnonzero(high)
+        cost = self._cost(boxes[hi], None if features is None else features[hi])
+        t2 = clock()
+        rows, cols = self._assign(cost, cfg.max_cost)
+        cols = hi[cols]
+        if cfg.high_score is not None:
+            lo = np.flatnonzero(~high)
+            rest = np.setdiff1d(np.arange(len(self.tracks)), rows)
+            if len(lo) and len(rest):
+                lo_cost = self._cost(boxes[lo], None)[rest]
+                r2, c2 = self._assign(lo_cost, cfg.low_max_cost)
+                rows, cols = np.concatenate([rows, rest[r2]]), np.concatenate([cols, lo[c2]])
+        t3 = clock()
+        births = np.setdiff1d(hi, cols)
+        self._update(boxes, types, features, rows, cols, births)
+        t4 = clock()
+        for stage, a, b in zip(STAGES, (t0, t1, t2, t3), (t1, t2, t3, t4), strict=True):
+            self.timings[stage].append(b - a)
+        return self._output()
+
+    def _output(self) -> tuple[np.ndarray, np.ndarray]:
+        t = self.tracks
+        show = t.confirmed & ((t.misses == 0) | self.config.output_coasting)
+        boxes = kalman.xyah_to_xywh(t.mean[show, :4])
+        if self.config.output == "detection":
+            measured = self._last_box[show]
+            have = ~np.isnan(measured[:, 0])
+            boxes[have] = measured[have]
+        return t.ids[show], boxes
