@@ -6,7 +6,7 @@ Each frame (paper, Section IV; shared/docs/simcai.md):
 2. cost: detections are gated to a circle around each predicted centre (radius `gate` box
    heights: the paper's H_i), cost = lambda1 * cosine distance of appearance features +
    (1 - lambda1) * (1 - IoU);
-3. assignment: Hungarian (scipy), pairs above `max_cost` rejected. With `low_score` set,
+3. assignment: Hungarian (scipy), pairs above `max_cost` rejected. With `high_score` set,
    tracks left unmatched get a second round against the low-scoring detections (ByteTrack's
    idea: occluded agents are often detected with low confidence), IoU only;
 4. update: Kalman update of matched tracks, birth after `n_init` consecutive hits, death
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import kalman
+from . import kalman, kernels
 from .motion.base import MotionModel, MotionState
 
 STAGES = ("predict", "cost", "assignment", "update")
@@ -46,8 +46,13 @@ class TrackerConfig:
     high_score: float | None = None  # if set: only detections >= it start tracks and match
     #                                   first; the rest (>= min_score) match in a second round
     low_max_cost: float = 0.5  # cost threshold of that second round (IoU only)
+    birth_score: float | None = None  # detections must score >= it to start a track
+    iou_buffer: float = 0.0  # first round: boxes grown by this fraction of their size on
+    #   every side before IoU (C-BIoU's buffered IoU: irregular motion still overlaps)
+    fuse_score: bool = False  # first round: cost = 1 - IoU * score (ByteTrack's MOT17 option)
     output_coasting: bool = False  # also output confirmed tracks predicted without a match
     output: str = "filter"  # "filter": the updated Kalman box; "detection": the matched box
+    use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
 
     def __post_init__(self) -> None:
         if self.n_init < 1 or self.max_age < 0:
@@ -56,6 +61,17 @@ class TrackerConfig:
             raise ValueError("lambda_appearance must be in [0, 1]")
         if self.output not in ("filter", "detection"):
             raise ValueError("output must be 'filter' or 'detection'")
+
+
+def gated_cost_numpy(predicted: np.ndarray, centres: np.ndarray, heights: np.ndarray,
+                     boxes: np.ndarray, gate: float) -> np.ndarray:
+    """1 - IoU, INFEASIBLE outside the gating circle (reference of kernels.gated_iou_cost)."""
+    cost = 1.0 - iou_matrix(predicted, boxes)
+    det_centres = boxes[:, :2] + boxes[:, 2:] / 2
+    offset = centres[:, None, :] - det_centres[None, :, :]
+    radius = gate * heights
+    cost[(offset**2).sum(axis=2) > (radius**2)[:, None]] = INFEASIBLE
+    return cost
 
 
 def iou_matrix(a_xywh: np.ndarray, b_xywh: np.ndarray) -> np.ndarray:
@@ -82,23 +98,34 @@ class Tracks:
     misses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     confirmed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     types: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    observed: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # last matched box
     features: np.ndarray | None = None
+
+    COLUMNS = ("ids", "mean", "cov", "hits", "misses", "confirmed", "types", "observed")
 
     def __len__(self) -> int:
         return len(self.ids)
 
     def keep(self, mask: np.ndarray) -> None:
-        for name in ("ids", "mean", "cov", "hits", "misses", "confirmed", "types"):
+        for name in self.COLUMNS:
             setattr(self, name, getattr(self, name)[mask])
         if self.features is not None:
             self.features = self.features[mask]
 
     def append(self, other: Tracks) -> None:
-        for name in ("ids", "mean", "cov", "hits", "misses", "confirmed", "types"):
+        for name in self.COLUMNS:
             setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
         if other.features is not None:
             self.features = (other.features if self.features is None or not len(self.ids)
                              else np.concatenate([self.features, other.features]))
+
+
+def _buffered(xywh: np.ndarray, buffer: float) -> np.ndarray:
+    """Boxes grown by `buffer` x their size on every side, centres kept."""
+    out = xywh.copy()
+    out[:, :2] -= buffer * xywh[:, 2:]
+    out[:, 2:] *= 1 + 2 * buffer
+    return out
 
 
 def _normalise(features: np.ndarray) -> np.ndarray:
@@ -132,21 +159,35 @@ class RoadTrack:
             sizes=np.column_stack([t.mean[:, 2] * t.mean[:, 3], t.mean[:, 3]]), types=t.types,
         )
         velocity, self.carry = self.motion.predict(state, self.carry)
-        t.mean, t.cov = kalman.predict(t.mean, t.cov, velocity)
+        if self.config.use_numba:
+            kernels.kalman_predict(t.mean, t.cov, np.ascontiguousarray(velocity, np.float64),
+                                   True, 1.0, kalman.STD_WEIGHT_POSITION,
+                                   kalman.STD_WEIGHT_VELOCITY)
+        else:
+            t.mean, t.cov = kalman.predict(t.mean, t.cov, velocity)
 
-    def _cost(self, boxes: np.ndarray, features: np.ndarray | None) -> np.ndarray:
-        t = self.tracks
+    def _cost(self, boxes: np.ndarray, features: np.ndarray | None, buffer: float = 0.0,
+              scores: np.ndarray | None = None) -> np.ndarray:
+        t, cfg = self.tracks, self.config
         predicted = kalman.xyah_to_xywh(t.mean[:, :4])
-        cost = 1.0 - iou_matrix(predicted, boxes)
-        lam = self.config.lambda_appearance
+        if buffer:
+            predicted, boxes = _buffered(predicted, buffer), _buffered(boxes, buffer)
+        if cfg.use_numba:
+            cost = np.empty((len(t), len(boxes)))
+            kernels.gated_iou_cost(predicted, boxes, t.mean[:, 0].copy(), t.mean[:, 1].copy(),
+                                   t.mean[:, 3].copy(), cfg.gate, INFEASIBLE, cost)
+        else:
+            cost = gated_cost_numpy(predicted, t.mean[:, 0:2], t.mean[:, 3], boxes, cfg.gate)
+        if scores is not None:
+            gated = cost >= INFEASIBLE
+            cost = 1.0 - (1.0 - cost) * scores[None, :]
+            cost[gated] = INFEASIBLE
+        lam = cfg.lambda_appearance
         if lam > 0 and features is not None and t.features is not None:
             cosine = 1.0 - t.features @ _normalise(features).T
+            gated = cost >= INFEASIBLE
             cost = lam * cosine + (1 - lam) * cost
-        centres = boxes[:, :2] + boxes[:, 2:] / 2
-        offset = t.mean[:, None, 0:2] - centres[None, :, :]
-        radius = self.config.gate * t.mean[:, 3]
-        outside = (offset**2).sum(axis=2) > (radius**2)[:, None]
-        cost[outside] = INFEASIBLE
+            cost[gated] = INFEASIBLE
         return cost
 
     @staticmethod
@@ -163,19 +204,21 @@ class RoadTrack:
         matched = np.zeros(len(t), bool)
         matched[rows] = True
         if len(rows):
-            mean, cov = kalman.update(t.mean[rows], t.cov[rows], kalman.xywh_to_xyah(boxes[cols]))
-            t.mean[rows], t.cov[rows] = mean, cov
+            z = kalman.xywh_to_xyah(boxes[cols])
+            if cfg.use_numba:
+                kernels.kalman_update(t.mean, t.cov, rows.astype(np.int64), z,
+                                      kalman.STD_WEIGHT_POSITION)
+            else:
+                t.mean[rows], t.cov[rows] = kalman.update(t.mean[rows], t.cov[rows], z)
             t.types[rows] = types[cols]
+            t.observed[rows] = boxes[cols]
             if features is not None and t.features is not None:
                 t.features[rows] = _normalise(features[cols])
         t.hits = np.where(matched, t.hits + 1, 0)
         t.misses = np.where(matched, 0, t.misses + 1)
         t.confirmed |= t.hits >= cfg.n_init
         alive = matched | (t.confirmed & (t.misses <= cfg.max_age))
-        self._last_box = np.full((len(t), 4), np.nan)
-        self._last_box[rows] = boxes[cols]
         t.keep(alive)
-        self._last_box = self._last_box[alive]
         if len(births):
             mean, cov = kalman.initiate(kalman.xywh_to_xyah(boxes[births]))
             n = len(births)
@@ -183,11 +226,11 @@ class RoadTrack:
                 ids=np.arange(self.next_id, self.next_id + n), mean=mean, cov=cov,
                 hits=np.ones(n, np.int64), misses=np.zeros(n, np.int64),
                 confirmed=np.full(n, cfg.n_init <= 1), types=types[births].astype(np.int64),
+                observed=boxes[births].copy(),
                 features=None if features is None else _normalise(features[births]),
             )
             self.next_id += n
             t.append(born)
-            self._last_box = np.vstack([self._last_box, boxes[births]])
 
     # -- one frame -----------------------------------------------------------------------
 
@@ -213,19 +256,24 @@ class RoadTrack:
         t1 = clock()
         high = np.ones(len(boxes), bool) if cfg.high_score is None else scores >= cfg.high_score
         hi = np.flatnonzero(high)
-        cost = self._cost(boxes[hi], None if features is None else features[hi])
+        cost = self._cost(boxes[hi], None if features is None else features[hi], cfg.iou_buffer,
+                          scores[hi] if cfg.fuse_score else None)
         t2 = clock()
         rows, cols = self._assign(cost, cfg.max_cost)
         cols = hi[cols]
         if cfg.high_score is not None:
             lo = np.flatnonzero(~high)
-            rest = np.setdiff1d(np.arange(len(self.tracks)), rows)
+            unmatched = np.ones(len(self.tracks), bool)
+            unmatched[rows] = False
+            rest = np.flatnonzero(unmatched)
             if len(lo) and len(rest):
                 lo_cost = self._cost(boxes[lo], None)[rest]
                 r2, c2 = self._assign(lo_cost, cfg.low_max_cost)
                 rows, cols = np.concatenate([rows, rest[r2]]), np.concatenate([cols, lo[c2]])
         t3 = clock()
-        births = np.setdiff1d(hi, cols)
+        unused = high.copy() if cfg.birth_score is None else scores >= cfg.birth_score
+        unused[cols] = False
+        births = np.flatnonzero(unused)
         self._update(boxes, types, features, rows, cols, births)
         t4 = clock()
         for stage, a, b in zip(STAGES, (t0, t1, t2, t3), (t1, t2, t3, t4), strict=True):
@@ -237,7 +285,6 @@ class RoadTrack:
         show = t.confirmed & ((t.misses == 0) | self.config.output_coasting)
         boxes = kalman.xyah_to_xywh(t.mean[show, :4])
         if self.config.output == "detection":
-            measured = self._last_box[show]
-            have = ~np.isnan(measured[:, 0])
-            boxes[have] = measured[have]
+            matched = (t.misses[show] == 0)
+            boxes[matched] = t.observed[show][matched]
         return t.ids[show], boxes
