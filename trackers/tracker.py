@@ -50,6 +50,9 @@ class TrackerConfig:
     iou_buffer: float = 0.0  # first round: boxes grown by this fraction of their size on
     #   every side before IoU (C-BIoU's buffered IoU: irregular motion still overlaps)
     fuse_score: bool = False  # first round: cost = 1 - IoU * score (ByteTrack's MOT17 option)
+    confirmed_first: bool = False  # ByteTrack's order: confirmed tracks take the high
+    #   detections first, tentative ones get what is left; only tracks matched in the last
+    #   frame (not lost ones) take part in the low-score round
     output_coasting: bool = False  # also output confirmed tracks predicted without a match
     output: str = "filter"  # "filter": the updated Kalman box; "detection": the matched box
     use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
@@ -190,6 +193,37 @@ class RoadTrack:
             cost[gated] = INFEASIBLE
         return cost
 
+    def _associate(self, cost: np.ndarray, boxes: np.ndarray, high: np.ndarray, hi: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """All rounds of matching: (track rows, detection columns) into this frame's arrays."""
+        cfg, t = self.config, self.tracks
+        n = len(t)
+        first = t.confirmed if cfg.confirmed_first else np.ones(n, bool)
+        order = np.flatnonzero(first)
+        r, c = self._assign(cost[order], cfg.max_cost)
+        rows, cols = [order[r]], [hi[c]]
+        taken = np.zeros(n, bool)
+        taken[order[r]] = True
+        if cfg.high_score is not None:
+            lo = np.flatnonzero(~high)
+            eligible = ~taken & (t.confirmed & (t.misses == 0) if cfg.confirmed_first else True)
+            rest = np.flatnonzero(eligible)
+            if len(lo) and len(rest):
+                r2, c2 = self._assign(self._cost(boxes[lo], None)[rest], cfg.low_max_cost)
+                rows.append(rest[r2])
+                cols.append(lo[c2])
+                taken[rest[r2]] = True
+        if cfg.confirmed_first:
+            tentative = np.flatnonzero(~t.confirmed & ~taken)
+            free = np.ones(len(hi), bool)
+            free[c] = False
+            if len(tentative) and free.any():
+                fc = np.flatnonzero(free)
+                r3, c3 = self._assign(cost[tentative][:, fc], cfg.max_cost)
+                rows.append(tentative[r3])
+                cols.append(hi[fc[c3]])
+        return np.concatenate(rows), np.concatenate(cols)
+
     @staticmethod
     def _assign(cost: np.ndarray, max_cost: float) -> tuple[np.ndarray, np.ndarray]:
         if cost.size == 0:
@@ -259,17 +293,7 @@ class RoadTrack:
         cost = self._cost(boxes[hi], None if features is None else features[hi], cfg.iou_buffer,
                           scores[hi] if cfg.fuse_score else None)
         t2 = clock()
-        rows, cols = self._assign(cost, cfg.max_cost)
-        cols = hi[cols]
-        if cfg.high_score is not None:
-            lo = np.flatnonzero(~high)
-            unmatched = np.ones(len(self.tracks), bool)
-            unmatched[rows] = False
-            rest = np.flatnonzero(unmatched)
-            if len(lo) and len(rest):
-                lo_cost = self._cost(boxes[lo], None)[rest]
-                r2, c2 = self._assign(lo_cost, cfg.low_max_cost)
-                rows, cols = np.concatenate([rows, rest[r2]]), np.concatenate([cols, lo[c2]])
+        rows, cols = self._associate(cost, boxes, high, hi)
         t3 = clock()
         unused = high.copy() if cfg.birth_score is None else scores >= cfg.birth_score
         unused[cols] = False
