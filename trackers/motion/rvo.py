@@ -1,0 +1,85 @@
+"""The `rvo` motion model: ORCA (van den Berg et al. 2011) over all tracks of a frame.
+
+Every track is an agent: position = box centre, v_pref = the filter's velocity, radius from the
+box width. ORCA (`orca.orca_velocities`, RVO2's semantics) returns the velocity nearest to v_pref
+that avoids collisions with the nearest neighbours within `time_horizon`, which the tracker then
+uses as the predicted velocity.
+
+Units: px and px/frame (the MotionModel convention); `time_horizon` in frames; `dt` is the
+state's (frames per step). Distances scale with box size (shared/docs/simcai.md, "Coordinates"),
+so one parameter set serves front and top views.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .base import MotionModel, MotionState
+from .orca import orca_velocities
+
+
+class RVO(MotionModel):
+    """ORCA over the frame's tracks.
+
+    radius_factor: agent radius = radius_factor * box width / 2 (px). Default 0.5, a quarter of
+        the width: in image space the boxes of neighbours at different depths overlap
+        (occlusion) and side-by-side vehicles in dense traffic touch; with discs of the full
+        half width most such pairs would count as colliding and get ORCA's one-step push apart
+        (the 1/dt case), a spurious jump in the prediction. A starting value to tune.
+    neighbor_dist: neighbourhood radius in median box heights of the frame's tracks (px =
+        neighbor_dist * median height). Default 3: it must exceed relative speed *
+        time_horizon + combined radius for the pairs that can matter (about one box height at
+        0.1 box heights per frame over 10 frames).
+    neighbor_dist_px: a fixed neighbourhood radius in px instead (None: use neighbor_dist).
+    max_neighbors: ORCA against at most this many nearest neighbours (default 10, RVO2's usual).
+    time_horizon: frames (default 10): ORCA avoids collisions predicted within this time; short,
+        since the tracker predicts one step ahead and far-off encounters are resolved by the
+        road users in ways it cannot foresee.
+    max_speed_factor: max speed = max(max_speed_factor * |v_pref|, max_speed_floor * box
+        height), px/frame (default 1.2): ORCA never speeds a track up by more than 20 %.
+    max_speed_floor: box heights per frame (default 0.02): the max speed of a (nearly)
+        stationary track, so a neighbour can still push it aside.
+    """
+
+    name = "rvo"
+
+    def __init__(self, radius_factor: float = 0.5, neighbor_dist: float = 3.0,
+                 neighbor_dist_px: float | None = None, max_neighbors: int = 10,
+                 time_horizon: float = 10.0, max_speed_factor: float = 1.2,
+                 max_speed_floor: float = 0.02) -> None:
+        checks = {"radius_factor": radius_factor >= 0, "neighbor_dist": neighbor_dist >= 0,
+                  "neighbor_dist_px": neighbor_dist_px is None or neighbor_dist_px >= 0,
+                  "max_neighbors": max_neighbors >= 0, "time_horizon": time_horizon > 0,
+                  "max_speed_factor": max_speed_factor >= 0,
+                  "max_speed_floor": max_speed_floor >= 0}
+        for param, ok in checks.items():
+            if not ok:
+                raise ValueError(f"rvo: {param} out of range")
+        self.radius_factor = float(radius_factor)
+        self.neighbor_dist = float(neighbor_dist)
+        self.neighbor_dist_px = None if neighbor_dist_px is None else float(neighbor_dist_px)
+        self.max_neighbors = int(max_neighbors)
+        self.time_horizon = float(time_horizon)
+        self.max_speed_factor = float(max_speed_factor)
+        self.max_speed_floor = float(max_speed_floor)
+
+    def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, Any]:
+        n = len(state)
+        if n == 0:
+            return np.zeros((0, 2)), carry
+        sizes = np.asarray(state.sizes, np.float64)
+        heights = np.maximum(sizes[:, 1], 0.0)
+        pref = np.asarray(state.velocities, np.float64)
+        radii = self.radius_factor * np.maximum(sizes[:, 0], 0.0) / 2
+        if self.neighbor_dist_px is not None:
+            neighbor_dist = self.neighbor_dist_px
+        else:
+            neighbor_dist = self.neighbor_dist * float(np.median(heights))
+        speed = np.sqrt(pref[:, 0] * pref[:, 0] + pref[:, 1] * pref[:, 1])
+        max_speeds = np.maximum(self.max_speed_factor * speed, self.max_speed_floor * heights)
+        velocities = orca_velocities(state.positions, pref, pref, radii, max_speeds,
+                                     neighbor_dist, self.max_neighbors, self.time_horizon,
+                                     float(state.dt))
+        return velocities, carry
