@@ -222,10 +222,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.dataset:
         raise ValueError("--dataset is required")
     root, config = _data_root(args)
+    options = config.options(args.dataset)
     report = run_dataset(
         args.dataset, root, args.motion, sequences=args.sequences, split=args.split,
-        detections=args.detections, min_score=args.min_score,
-        motion_params=args.motion_param, tracker_params=args.tracker_param,
+        detections=args.detections or options.detections,
+        min_score=args.min_score if args.min_score is not None else config.min_score(args.dataset),
+        motion_params={**config.motion_params(args.motion), **args.motion_param},
+        tracker_params={**config.tracker_params(args.dataset, args.detections),
+                        **args.tracker_param},
         out=Path(args.out), fps=args.fps or config.fps(args.dataset), seed=args.seed,
     )
     fps = report.fps()
@@ -245,17 +249,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.scorer == bool(args.motion):
         raise ValueError("say what to benchmark: --scorer, or --motion M[,M...] --dataset D")
-    root, _config = _data_root(args)
+    root, config = _data_root(args)
     if args.motion:
         from .experiment import bench_dataset
         from .fingerprint import fingerprint
 
         if not args.dataset:
             raise ValueError("--motion needs --dataset")
+        min_score = args.min_score if args.min_score is not None else config.min_score(
+            args.dataset)
         results = bench_dataset(
             args.dataset, root, args.motion, sequences=args.sequences,
-            detections=args.detections, min_score=args.min_score, repeats=args.repeats or 3,
-            tracker_params=args.tracker_param,
+            detections=args.detections or config.options(args.dataset).detections,
+            min_score=min_score, repeats=args.repeats or 3,
+            tracker_params={**config.tracker_params(args.dataset, args.detections),
+                            **args.tracker_param},
         )
         for r in results:
             ratio = r.get("fps_ratio_to_constvel")

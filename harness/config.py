@@ -1,11 +1,21 @@
-"""The harness config file (YAML). This is its foundation: where the data is and per-dataset
-overrides; experiments, trackers and tables join it later. Unknown keys and wrong types are
-errors that name the file and the key, never silently ignored.
+"""The harness config file (YAML): where the data is, and how each dataset is tracked.
+
+```yaml
+data_root: ../data            # relative to this file; --data-root and $ROADTRACK_DATA win
+tracker: {max_age: 120}       # TrackerConfig fields for every dataset
+motion:
+  simcai: {tau: 10}           # constructor parameters of a motion model
+datasets:
+  traf: {fps: 30}
+  mot17: {detections: public, min_score: 0.1, tracker: {high_score: 0.5}}
+```
+Unknown keys and wrong types are errors naming the file and the key, never ignored. What is
+not set falls back to the built-in thresholds below, then to `TrackerConfig`'s defaults.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -13,24 +23,63 @@ import yaml
 
 from roadtrack.datasets.registry import dataset_names
 from roadtrack.datasets.textio import DataError
+from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
+from roadtrack.trackers.tracker import TrackerConfig
+
+# Detector score scales differ, so do the thresholds: MOT15's public ACF scores run -1 to 85
+# (median 34); MOT17's FRCNN scores, MOT15's det_frcnn.txt and the simulated detections run
+# 0-1. Tuned on the train sequences (closing note of issue 3): measured choices, not the paper's.
+UNIT_SCORES = {"n_init": 2, "high_score": 0.5, "birth_score": 0.6}
+ACF_SCORES = {"n_init": 3, "high_score": 9.0, "birth_score": 17.0}
+MIN_SCORE = {"mot15": 1e-9, "mot16": 0.1, "mot17": 0.1, "mot20": 0.1}  # the benchmarks' protocol
+
+
+def builtin_tracker_defaults(dataset: str, detections: str | None) -> dict[str, Any]:
+    """Thresholds for the detector's score scale: ACF for MOT15's own det.txt, else 0-1."""
+    acf = dataset.lower() == "mot15" and (detections or "public") in ("public", "public:det.txt")
+    return dict(ACF_SCORES if acf else UNIT_SCORES)
+
+
+DATASET_KEYS = {"fps", "detections", "min_score", "tracker"}
+TRACKER_KEYS = {f.name for f in fields(TrackerConfig)}
 
 
 @dataclass(frozen=True)
 class DatasetOptions:
     fps: float | None = None  # frame rate where the files carry none (TRAF: 30 by default)
+    detections: str | None = None  # public[:FILE] or gt-noise
+    min_score: float | None = None
+    tracker: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class Config:
     data_root: str | None = None
     datasets: dict[str, DatasetOptions] = field(default_factory=dict)
+    tracker: dict[str, Any] = field(default_factory=dict)
+    motion: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def options(self, dataset: str) -> DatasetOptions:
+        return self.datasets.get(dataset.lower(), DatasetOptions())
 
     def fps(self, dataset: str) -> float | None:
-        return self.datasets.get(dataset.lower(), DatasetOptions()).fps
+        return self.options(dataset).fps
+
+    def min_score(self, dataset: str) -> float | None:
+        own = self.options(dataset).min_score
+        return own if own is not None else MIN_SCORE.get(dataset.lower())
+
+    def tracker_params(self, dataset: str, detections: str | None = None) -> dict[str, Any]:
+        """Built-in defaults < config `tracker` < config `datasets.<name>.tracker`."""
+        base = builtin_tracker_defaults(dataset, detections or self.options(dataset).detections)
+        return {**base, **self.tracker, **self.options(dataset).tracker}
+
+    def motion_params(self, motion: str) -> dict[str, Any]:
+        return dict(self.motion.get(motion.lower(), {}))
 
 
 def _expect(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
-    if not isinstance(value, types) or isinstance(value, bool):
+    if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
         raise DataError(path, f"{key}: expected {what}, found {type(value).__name__} {value!r}")
     return value
 
@@ -39,6 +88,38 @@ def _unknown(path: Path, where: str, keys: set[str], known: set[str]) -> None:
     extra = sorted(keys - known)
     if extra:
         raise DataError(path, f"unknown key {where}{extra[0]!r}; known: {', '.join(sorted(known))}")
+
+
+def _tracker_section(path: Path, where: str, value: Any) -> dict[str, Any]:
+    _expect(path, where, value, (dict,), "a mapping of tracker parameters")
+    _unknown(path, f"in {where}: ", set(value), TRACKER_KEYS)
+    try:
+        TrackerConfig(**value)
+    except (TypeError, ValueError) as exc:
+        raise DataError(path, f"{where}: {exc}") from None
+    return dict(value)
+
+
+def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
+    where = f"datasets.{name}"
+    _expect(path, where, options, (dict,), "a mapping")
+    _unknown(path, f"in {where}: ", set(options), DATASET_KEYS)
+    fps = options.get("fps")
+    if fps is not None:
+        _expect(path, f"{where}.fps", fps, (int, float), "a number")
+        if fps <= 0:
+            raise DataError(path, f"{where}.fps: must be positive, found {fps}")
+    min_score = options.get("min_score")
+    if min_score is not None:
+        _expect(path, f"{where}.min_score", min_score, (int, float), "a number")
+    detections = options.get("detections")
+    if detections is not None:
+        _expect(path, f"{where}.detections", detections, (str,), "public[:FILE] or gt-noise")
+    tracker = _tracker_section(path, f"{where}.tracker", options.get("tracker") or {})
+    return DatasetOptions(
+        None if fps is None else float(fps), detections,
+        None if min_score is None else float(min_score), tracker,
+    )
 
 
 def load_config(path: str | Path | None) -> Config:
@@ -55,24 +136,31 @@ def load_config(path: str | Path | None) -> Config:
         where = None if line is None else line + 1
         raise DataError(path, f"not valid YAML: {exc}", where) from None
     _expect(path, "top level", data, (dict,), "a mapping")
-    _unknown(path, "", set(data), {"data_root", "datasets"})
+    _unknown(path, "", set(data), {"data_root", "datasets", "tracker", "motion"})
     root = data.get("data_root")
     if root is not None:
         _expect(path, "data_root", root, (str,), "a folder path")
     datasets: dict[str, DatasetOptions] = {}
-    for name, options in (_expect(path, "datasets", data.get("datasets") or {}, (dict,),
-                                  "a mapping of dataset name to options")).items():
+    sections = _expect(path, "datasets", data.get("datasets") or {}, (dict,),
+                       "a mapping of dataset name to options")
+    for name, options in sections.items():
         if str(name).lower() not in dataset_names():
             raise DataError(path, f"datasets: unknown dataset {name!r}; known: "
                                   f"{', '.join(dataset_names())}")
-        _expect(path, f"datasets.{name}", options, (dict,), "a mapping")
-        _unknown(path, f"in datasets.{name}: ", set(options), {"fps"})
-        fps = options.get("fps")
-        if fps is not None:
-            _expect(path, f"datasets.{name}.fps", fps, (int, float), "a number")
-            if fps <= 0:
-                raise DataError(path, f"datasets.{name}.fps: must be positive, found {fps}")
-        datasets[str(name).lower()] = DatasetOptions(None if fps is None else float(fps))
+        datasets[str(name).lower()] = _dataset_section(path, str(name), options)
+    tracker = _tracker_section(path, "tracker", data.get("tracker") or {})
+    motion: dict[str, dict[str, Any]] = {}
+    for model, params in (_expect(path, "motion", data.get("motion") or {}, (dict,),
+                                  "a mapping of motion model to parameters")).items():
+        if str(model).lower() not in MOTION_MODELS:
+            raise DataError(path, f"motion: unknown model {model!r}; known: "
+                                  f"{', '.join(sorted(MOTION_MODELS))}")
+        _expect(path, f"motion.{model}", params, (dict,), "a mapping of parameters")
+        try:
+            get_motion_model(str(model), **params)
+        except (TypeError, ValueError) as exc:
+            raise DataError(path, f"motion.{model}: {exc}") from None
+        motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file
-    return Config(root, datasets)
+    return Config(root, datasets, tracker, motion)

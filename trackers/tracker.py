@@ -38,7 +38,7 @@ class TrackerConfig:
     """Tracker parameters. Units: frames, box heights, scores as the detector gives them."""
 
     n_init: int = 3  # consecutive matched frames before a track is confirmed (output)
-    max_age: int = 30  # frames a confirmed track may go unmatched before it is deleted
+    max_age: int = 120  # frames a confirmed track may go unmatched before it is deleted
     gate: float = 2.0  # gating radius around the predicted centre, in predicted box heights
     max_cost: float = 0.7  # reject matches above this cost (with lambda1 = 0: IoU < 0.3)
     lambda_appearance: float = 0.0  # lambda1; used only when features are given
@@ -54,7 +54,7 @@ class TrackerConfig:
     #   detections first, tentative ones get what is left; only tracks matched in the last
     #   frame (not lost ones) take part in the low-score round
     output_coasting: bool = False  # also output confirmed tracks predicted without a match
-    output: str = "filter"  # "filter": the updated Kalman box; "detection": the matched box
+    output: str = "detection"  # "detection": the matched box; "filter": the Kalman estimate
     use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
 
     def __post_init__(self) -> None:
