@@ -47,6 +47,9 @@ RVO_EPSILON = 1e-5  # RVO2's threshold for (almost) parallel lines (unit directi
 # Neighbours
 
 
+BRUTE_FORCE_MAX = 48  # up to this many agents, all pairs in numba beat building a k-d tree
+
+
 def orca_neighbors(positions: np.ndarray, neighbor_dist: float, max_neighbors: int,
                    use_numba: bool = True) -> np.ndarray:
     """(n, k) int64 neighbour indices per agent, nearest first, padded with -1.
@@ -61,12 +64,17 @@ def orca_neighbors(positions: np.ndarray, neighbor_dist: float, max_neighbors: i
     if k <= 0 or not neighbor_dist > 0:
         return np.full((n, 0), -1, np.int64)
     range_sq = neighbor_dist * neighbor_dist
+    nearest_first = _nearest_first_numba if use_numba else _nearest_first
+    if n <= BRUTE_FORCE_MAX:  # a tree costs more than it saves on a few agents
+        every = np.ascontiguousarray(np.broadcast_to(np.arange(n), (n, n)))
+        nbrs, _ = nearest_first(positions, np.arange(n), every, range_sq)
+        nbrs = nbrs[:, :k]
+        return np.where(nbrs < n, nbrs, -1).astype(np.int64)
     tree = cKDTree(positions)
     # k + 2: self, k neighbours, and one more to see whether the k-th place is a tie. The
     # bound is a hair above neighbor_dist; the exact strict test on d2 follows.
     q = min(k + 2, n)
     _, idx = tree.query(positions, k=q, distance_upper_bound=neighbor_dist * (1 + 1e-9))
-    nearest_first = _nearest_first_numba if use_numba else _nearest_first
     nbrs, d2 = nearest_first(positions, np.arange(n), idx.reshape(n, q).astype(np.int64),
                              range_sq)
     if q > k + 1:

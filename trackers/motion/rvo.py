@@ -20,6 +20,13 @@ from .base import MotionModel, MotionState
 from .orca import orca_velocities
 
 
+def median(values: np.ndarray) -> float:
+    """np.median's value without its overhead (it dominated the step on a few agents)."""
+    s = np.sort(values)
+    m = len(s) // 2
+    return float(s[m]) if len(s) % 2 else float((s[m - 1] + s[m]) / 2)
+
+
 class RVO(MotionModel):
     """ORCA over the frame's tracks.
 
@@ -76,7 +83,7 @@ class RVO(MotionModel):
         if self.neighbor_dist_px is not None:
             neighbor_dist = self.neighbor_dist_px
         else:
-            neighbor_dist = self.neighbor_dist * float(np.median(heights))
+            neighbor_dist = self.neighbor_dist * median(heights)
         speed = np.sqrt(pref[:, 0] * pref[:, 0] + pref[:, 1] * pref[:, 1])
         max_speeds = np.maximum(self.max_speed_factor * speed, self.max_speed_floor * heights)
         velocities = orca_velocities(state.positions, pref, pref, radii, max_speeds,
