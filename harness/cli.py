@@ -113,6 +113,17 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     _add_tracking_options(p)
 
 
+def _add_compare(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compare", help="run several motion models on the same detections and "
+                       "print MOTA / IDF1 / HOTA / IDSW / FPS side by side (the paper's Table IV)")
+    p.add_argument("--motion", type=_csv_list, default=["constvel", "socialforce", "rvo", "simcai"],
+                   help="motion models (default: all four)")
+    p.add_argument("--split", default="train", choices=["train", "test"])
+    p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
+    p.add_argument("--seed", type=int, default=0, help="seed of simulated detections")
+    _add_tracking_options(p)
+
+
 def _add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks: tracker-only FPS per stage and motion model, "
                        "or the scorer (single thread)")
@@ -140,6 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_datasets(sub)
     _add_score(sub)
     _add_run(sub)
+    _add_compare(sub)
     _add_bench(sub)
     _add_demo(sub)
     return parser
@@ -215,23 +227,53 @@ def _data_root(args: argparse.Namespace):
     return registry.resolve_data_root(args.data_root, config.data_root), config
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
+def _run_one(args: argparse.Namespace, motion: str, motion_param: dict, out: Path | None):
     from .experiment import run_dataset
-    from .report import format_table, write_json
 
     if not args.dataset:
         raise ValueError("--dataset is required")
     root, config = _data_root(args)
     options = config.options(args.dataset)
-    report = run_dataset(
-        args.dataset, root, args.motion, sequences=args.sequences, split=args.split,
+    return run_dataset(
+        args.dataset, root, motion, sequences=args.sequences, split=args.split,
         detections=args.detections or options.detections,
         min_score=args.min_score if args.min_score is not None else config.min_score(args.dataset),
-        motion_params={**config.motion_params(args.motion), **args.motion_param},
+        motion_params={**config.motion_params(motion), **motion_param},
         tracker_params={**config.tracker_params(args.dataset, args.detections),
                         **args.tracker_param},
-        out=Path(args.out), fps=args.fps or config.fps(args.dataset), seed=args.seed,
+        out=out, fps=args.fps or config.fps(args.dataset), seed=args.seed,
     )
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    rows, payload = {}, {}
+    for motion in args.motion:
+        report = _run_one(args, motion, {}, None)
+        combined = dict(report.scores.combined)
+        combined["FPS"] = report.fps()["combined"]
+        rows[motion] = {k: combined[k] for k in ("MOTA", "IDF1", "HOTA", "IDSW", "MOTA_noFP",
+                                                  "FPS")}
+        payload[motion] = {**report.scores.to_json(), "fps": report.fps()}
+    frame = pd.DataFrame.from_dict(rows, orient="index")
+    frame.index.name = "motion"
+    print(f"{args.dataset}: {len(report.results)} sequences, same detections for every model")
+    print(frame.to_string(formatters={"IDSW": "{:d}".format, "FPS": "{:.0f}".format},
+                          float_format="{:.1f}".format))
+    if args.json:
+        import json
+
+        from roadtrack.datasets.atomic import write_text_atomic
+
+        write_text_atomic(args.json, json.dumps(payload, indent=2) + "\n")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .report import format_table, write_json
+
+    report = _run_one(args, args.motion, args.motion_param, Path(args.out))
     fps = report.fps()
     for name, row in report.scores.sequences.items():
         row["FPS"] = fps[name]
@@ -298,7 +340,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {
-    "datasets": _cmd_datasets, "score": _cmd_score, "run": _cmd_run, "bench": _cmd_bench,
+    "datasets": _cmd_datasets, "score": _cmd_score, "run": _cmd_run, "compare": _cmd_compare,
+    "bench": _cmd_bench,
     "demo": _cmd_demo,
 }
 
