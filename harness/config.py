@@ -29,7 +29,7 @@ from roadtrack.trackers.tracker import TrackerConfig
 # Detector score scales differ, so do the thresholds: MOT15's public ACF scores run -1 to 85
 # (median 34); MOT17's FRCNN scores, MOT15's det_frcnn.txt and the simulated detections run
 # 0-1. Tuned on the train sequences (closing note of issue 3): measured choices, not the paper's.
-UNIT_SCORES = {"n_init": 2, "high_score": 0.5, "birth_score": 0.6}
+UNIT_SCORES = {"n_init": 1, "high_score": 0.5, "birth_score": 0.85}
 ACF_SCORES = {"n_init": 3, "high_score": 9.0, "birth_score": 17.0}
 MIN_SCORE = {"mot15": 1e-9, "mot16": 0.1, "mot17": 0.1, "mot20": 0.1}  # the benchmarks' protocol
 

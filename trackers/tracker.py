@@ -39,13 +39,13 @@ class TrackerConfig:
 
     n_init: int = 3  # consecutive matched frames before a track is confirmed (output)
     max_age: int = 120  # frames a confirmed track may go unmatched before it is deleted
-    gate: float = 2.0  # gating radius around the predicted centre, in predicted box heights
+    gate: float = 3.0  # gating radius around the predicted centre, in predicted box heights
     max_cost: float = 0.7  # reject matches above this cost (with lambda1 = 0: IoU < 0.3)
     lambda_appearance: float = 0.0  # lambda1; used only when features are given
     min_score: float = -np.inf  # detections below are ignored entirely
     high_score: float | None = None  # if set: only detections >= it start tracks and match
     #                                   first; the rest (>= min_score) match in a second round
-    low_max_cost: float = 0.5  # cost threshold of that second round (IoU only)
+    low_max_cost: float = 0.4  # cost threshold of that second round (IoU only)
     birth_score: float | None = None  # detections must score >= it to start a track
     iou_buffer: float = 0.0  # first round: boxes grown by this fraction of their size on
     #   every side before IoU (C-BIoU's buffered IoU: irregular motion still overlaps)
