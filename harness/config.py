@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from roadtrack.datasets.registry import dataset_names
@@ -31,7 +32,11 @@ from roadtrack.trackers.tracker import TrackerConfig
 # 0-1. Tuned on the train sequences (closing note of issue 3): measured choices, not the paper's.
 UNIT_SCORES = {"n_init": 1, "high_score": 0.5, "birth_score": 0.85}
 ACF_SCORES = {"n_init": 3, "high_score": 9.0, "birth_score": 17.0}
-MIN_SCORE = {"mot15": 1e-9, "mot16": 0.1, "mot17": 0.1, "mot20": 0.1}  # the benchmarks' protocol
+# The protocol of the peer figures: MOT15 ACF "score > 0", MOT16/17/20 FRCNN "score > 0.1".
+# min_score keeps scores >= it, so the bound is the next float above.
+_ABOVE = float(np.nextafter(0.0, 1.0))
+_ABOVE_TENTH = float(np.nextafter(0.1, 1.0))
+MIN_SCORE = {"mot15": _ABOVE, "mot16": _ABOVE_TENTH, "mot17": _ABOVE_TENTH, "mot20": _ABOVE_TENTH}
 
 
 def builtin_tracker_defaults(dataset: str, detections: str | None) -> dict[str, Any]:
