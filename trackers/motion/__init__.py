@@ -3,6 +3,7 @@
 from . import constvel  # noqa: F401  (registers)
 from .base import MOTION_MODELS, MotionModel, MotionState, get_motion_model
 from .rvo import RVO  # noqa: F401  (registers)
+from .simcai import SimCAI  # noqa: F401  (registers)
 from .socialforce import SocialForce  # noqa: F401  (registers)
 
 __all__ = ["MOTION_MODELS", "MotionModel", "MotionState", "get_motion_model"]

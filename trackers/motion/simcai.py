@@ -1,0 +1,191 @@
+"""The `simcai` motion model: ORCA plus the interaction model (shared/docs/simcai.md).
+
+Per frame, with v_pref = the filter's velocities:
+
+1. the interaction step (`interactions.interaction_step`: intent counters, steering-cone ability,
+   partner choice, merge) gives each agent its partner (or none) and preferred velocity: turned
+   toward the partner for an interacting pair, the pair's mean velocity for a merged pair, v_pref
+   for everyone else;
+2. the ORCA scene: every unmerged track as itself, every merged pair as one agent at the pair's
+   midpoint with the mean velocity, radius 2 eps (eps * the pair's mean box height) and the larger
+   of the two max speeds; one `orca_velocities` call over that scene gives the velocity of every
+   non-interacting track (third agents avoid a merged pair as the one agent);
+3. interacting agents, paper default (`orca_for_interacting=False`): v_new = v_pref (the turned
+   velocity; a merged pair: the mean velocity), no ORCA. With `orca_for_interacting=True` they keep
+   ORCA against third agents and drop only the constraint of the partner: an unmerged agent i gets
+   the ORCA velocity of a scene made of i and the scene agents within the neighbourhood radius of
+   i except its partner (the same neighbours, in the same order, as the whole scene minus the
+   partner, so the same result) -- one small ORCA call per interacting agent, O(omega n_i) as in
+   the paper's Theorem; a merged pair takes its row of the scene of step 2 (its partner is already
+   part of it).
+
+So with no interactions (e.g. every tau out of reach) `simcai` predicts exactly what `rvo` does.
+
+Parameters and units (px, px/frame, frames; the ORCA ones have the `rvo` model's names and
+defaults, read from its signature):
+
+    type_params      {agent type name: {key: value}} overrides of
+                     `interactions.DEFAULT_TYPE_PARAMS`: d_pub, d_soc, rho in box heights,
+                     tau in frames, phi in degrees, radius_factor, max_speed_factor (ORCA);
+                     they win over the scalars below
+    d_pub, d_soc, tau, phi, rho   one value for every type (None: the per-type defaults);
+                     same units
+    radius_factor    all types' ORCA radius = radius_factor * box width / 2 (default: rvo's
+                     0.5); a type's own value in type_params wins
+    max_speed_factor all types' max speed = max(max_speed_factor * |v_pref|, max_speed_floor * h)
+                     (default: rvo's 1.2); a type's own value in type_params wins
+    max_speed_floor  box heights per frame (rvo's default 0.02)
+    neighbor_dist    ORCA neighbourhood, in median box heights of the frame (rvo's default 3)
+    neighbor_dist_px a fixed ORCA neighbourhood in px instead (None: use neighbor_dist)
+    max_neighbors    ORCA neighbours per agent (rvo's default 10)
+    time_horizon     ORCA horizon, frames (rvo's default 10)
+    eps              merged agent radius 2 eps, eps in box heights (mean of the pair's); 0.25
+    orca_for_interacting  False (paper): interacting agents take v_pref; True: ORCA without the
+                     partner's constraint
+    max_candidates   interaction candidates per agent: its nearest within d_pub (ties by id);
+                     None for all. Default: max_neighbors' default (10), the spec's "<= K
+                     neighbour pairs"
+
+The carry is an `interactions.InteractionCarry` (intent counters and merged pairs by track id).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .base import MotionModel, MotionState
+from .interactions import (
+    RVO_DEFAULTS,
+    InteractionCarry,
+    TypeTable,
+    interaction_step,
+    resolve_type_params,
+)
+from .orca import orca_velocities
+from .rvo import median
+
+
+class SimCAI(MotionModel):
+    """ORCA + pairwise interactions (see the module docstring for parameters and units)."""
+
+    name = "simcai"
+
+    def __init__(self, type_params: dict[str, dict] | None = None, d_pub: float | None = None,
+                 d_soc: float | None = None, tau: float | None = None, phi: float | None = None,
+                 rho: float | None = None,
+                 radius_factor: float = RVO_DEFAULTS["radius_factor"],
+                 max_speed_factor: float = RVO_DEFAULTS["max_speed_factor"],
+                 max_speed_floor: float = RVO_DEFAULTS["max_speed_floor"],
+                 neighbor_dist: float = RVO_DEFAULTS["neighbor_dist"],
+                 neighbor_dist_px: float | None = RVO_DEFAULTS["neighbor_dist_px"],
+                 max_neighbors: int = RVO_DEFAULTS["max_neighbors"],
+                 time_horizon: float = RVO_DEFAULTS["time_horizon"],
+                 eps: float = 0.25, orca_for_interacting: bool = False,
+                 max_candidates: int | None = RVO_DEFAULTS["max_neighbors"]) -> None:
+        numbers = {"max_speed_floor": max_speed_floor, "neighbor_dist": neighbor_dist,
+                   "time_horizon": time_horizon, "eps": eps}
+        for key, value in numbers.items():
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"simcai: {key} must be a finite number >= 0, got {value!r}")
+        if time_horizon == 0:
+            raise ValueError("simcai: time_horizon must be > 0")
+        if neighbor_dist_px is not None and not neighbor_dist_px >= 0:
+            raise ValueError(f"simcai: neighbor_dist_px must be >= 0, got {neighbor_dist_px!r}")
+        for key, value in (("max_neighbors", max_neighbors), ("max_candidates", max_candidates)):
+            if value is not None and (not isinstance(value, int) or value < 0):
+                raise ValueError(f"simcai: {key} must be an integer >= 0, got {value!r}")
+        if max_neighbors is None:
+            raise ValueError("simcai: max_neighbors must be an integer >= 0, got None")
+        if not isinstance(orca_for_interacting, bool):
+            raise ValueError("simcai: orca_for_interacting must be true or false")
+        every_type = {"radius_factor": radius_factor, "max_speed_factor": max_speed_factor}
+        for key, value in (("d_pub", d_pub), ("d_soc", d_soc), ("tau", tau), ("phi", phi),
+                           ("rho", rho)):
+            if value is not None:
+                every_type[key] = value
+        self.table: TypeTable = resolve_type_params(type_params, every_type)
+        self.max_speed_floor = float(max_speed_floor)
+        self.neighbor_dist = float(neighbor_dist)
+        self.neighbor_dist_px = None if neighbor_dist_px is None else float(neighbor_dist_px)
+        self.max_neighbors = int(max_neighbors)
+        self.time_horizon = float(time_horizon)
+        self.eps = float(eps)
+        self.orca_for_interacting = orca_for_interacting
+        self.max_candidates = max_candidates
+
+    def initial_carry(self) -> InteractionCarry:
+        return InteractionCarry.empty()
+
+    def predict(self, state: MotionState, carry: Any = None
+                ) -> tuple[np.ndarray, InteractionCarry]:
+        n = len(state)
+        if n == 0:
+            return np.zeros((0, 2)), InteractionCarry.empty()
+        p = np.asarray(state.positions, np.float64).reshape(n, 2)
+        v = np.asarray(state.velocities, np.float64).reshape(n, 2)
+        sizes = np.asarray(state.sizes, np.float64).reshape(n, 2)
+        types = np.asarray(state.types, np.int64)
+        widths, heights = np.maximum(sizes[:, 0], 0.0), np.maximum(sizes[:, 1], 0.0)
+        dt = float(state.dt)
+
+        params = self.table.per_agent(types, heights)
+        inter = interaction_step(state.ids, p, v, params, dt, carry, self.max_candidates)
+
+        # ORCA agents as the rvo model makes them
+        radii = self.table.radius_factor[types] * widths / 2
+        speed = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])  # as rvo computes it
+        max_speeds = np.maximum(self.table.max_speed_factor[types] * speed,
+                                self.max_speed_floor * heights)
+        if self.neighbor_dist_px is not None:
+            neighbor_dist = self.neighbor_dist_px
+        else:
+            neighbor_dist = self.neighbor_dist * median(heights)
+
+        # the scene: unmerged tracks, then one agent per merged pair (a < b)
+        single = np.nonzero(~inter.merged)[0]
+        a = np.nonzero(inter.merged & (np.arange(n) < inter.partner))[0]
+        b = inter.partner[a]
+        pos = np.concatenate([p[single], 0.5 * (p[a] + p[b])])
+        vel = np.concatenate([v[single], 0.5 * (v[a] + v[b])])
+        pref = np.concatenate([inter.pref_velocities[single], inter.pref_velocities[a]])
+        rad = np.concatenate([radii[single], self.eps * (heights[a] + heights[b])])
+        vmax = np.concatenate([max_speeds[single], np.maximum(max_speeds[a], max_speeds[b])])
+        orca = self._orca(pos, vel, pref, rad, vmax, neighbor_dist, dt)
+
+        out = np.empty((n, 2))
+        out[single] = orca[:len(single)]
+        pairs = inter.partner >= 0
+        if self.orca_for_interacting:
+            out[a] = out[b] = orca[len(single):]
+            scene_of = np.full(n, -1, np.int64)
+            scene_of[single] = np.arange(len(single))
+            lone = np.nonzero(pairs & ~inter.merged)[0]
+            out[lone] = self._orca_without_partner(scene_of[lone], scene_of[inter.partner[lone]],
+                                                   pos, vel, pref, rad, vmax, neighbor_dist, dt)
+        else:
+            out[pairs] = inter.pref_velocities[pairs]
+        return out, inter.carry
+
+    def _orca(self, pos, vel, pref, rad, vmax, neighbor_dist, dt) -> np.ndarray:
+        return orca_velocities(pos, vel, pref, rad, vmax, neighbor_dist, self.max_neighbors,
+                               self.time_horizon, dt)
+
+    def _orca_without_partner(self, rows, partners, pos, vel, pref, rad, vmax, neighbor_dist,
+                              dt) -> np.ndarray:
+        """ORCA velocity of scene rows `rows`, each in the scene without its partner's row."""
+        out = np.zeros((len(rows), 2))
+        if len(rows) == 0:
+            return out
+        reach = neighbor_dist * (1 + 1e-9)  # orca_velocities applies the exact (strict) test
+        near = cKDTree(pos).query_ball_point(pos[rows], r=reach)
+        for j, (row, partner, idx) in enumerate(zip(rows, partners, near, strict=True)):
+            idx = np.union1d(np.asarray(idx, np.int64), [row])  # sorted: the scene's order
+            idx = idx[idx != partner]
+            local = orca_velocities(pos[idx], vel[idx], pref[idx], rad[idx], vmax[idx],
+                                    neighbor_dist, self.max_neighbors, self.time_horizon, dt)
+            out[j] = local[np.searchsorted(idx, row)]
+        return out
