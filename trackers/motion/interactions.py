@@ -268,6 +268,28 @@ def in_cone(axis: np.ndarray, phi: np.ndarray, d: np.ndarray) -> np.ndarray:
 # pairs
 
 
+BRUTE_FORCE_MAX = 48  # up to this many agents, all pairs cost less than building k-d trees
+
+
+def _candidate_pairs_all(ids: np.ndarray, positions: np.ndarray, d_pub: np.ndarray,
+                         max_candidates: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`candidate_pairs` from all pairs: the same set (nearest by exact distance, ties by id)."""
+    n = len(positions)
+    diff = positions[None, :, :] - positions[:, None, :]  # [i, k] = p_k - p_i
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    ok = dist <= d_pub[:, None]
+    np.fill_diagonal(ok, False)
+    if max_candidates is not None and max_candidates + 1 < n:
+        order = np.lexsort((np.broadcast_to(ids, (n, n)), np.where(ok, dist, np.inf)), axis=-1)
+        rank = np.empty((n, n), np.int64)
+        np.put_along_axis(rank, order, np.broadcast_to(np.arange(n), (n, n)), axis=1)
+        ok &= rank < max_candidates
+    i, k = np.nonzero(ok)
+    d = dist[i, k]
+    order = np.lexsort((ids[k], d, i))  # grouped by i, nearest first, as the tree path
+    return i[order], k[order], d[order]
+
+
 def candidate_pairs(ids: np.ndarray, positions: np.ndarray, d_pub: np.ndarray,
                     max_candidates: int | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -283,6 +305,8 @@ def candidate_pairs(ids: np.ndarray, positions: np.ndarray, d_pub: np.ndarray,
     empty = np.zeros(0, np.int64)
     if n < 2 or max_candidates == 0:
         return empty, empty.copy(), np.zeros(0)
+    if n <= BRUTE_FORCE_MAX:
+        return _candidate_pairs_all(ids, positions, d_pub, max_candidates)
     tree = cKDTree(positions)
     _, octave = np.frexp(d_pub)
     found_i, found_k, redo = [], [], []
