@@ -104,3 +104,30 @@ def test_synthetic_hard_cases_identical_to_trackeval(benchmark: str, reference) 
     _assert_identical(ours.combined, combined, "combined")
     # The cases must really be hard: switches and conflicts happen.
     assert ours.combined["IDSW"] > 0 and ours.combined["Frag"] > 0 and ours.combined["FP"] > 0
+
+
+@pytest.mark.parametrize("motion", ["constvel", "simcai"])
+def test_own_tracker_outputs_identical_to_trackeval(shared_data: Path, reference,
+                                                    motion: str) -> None:
+    """What the project's own tracker writes is scored exactly as TrackEval scores it."""
+    from roadtrack.datasets import get_dataset
+    from roadtrack.harness.experiment import make_tracker
+    from roadtrack.harness.runner import run_sequence
+    from roadtrack.harness.scoring import SequenceInput
+
+    inputs = []
+    for name in ("MOT17-09-FRCNN", "MOT17-11-FRCNN"):
+        seq = load_folder_inputs("MOT17", shared_data / "MOT17/train",
+                                 shared_data / "reference/Lif_T", [name]).sequences[0]
+        dets = get_dataset("mot17").load(shared_data, name).detections()
+        dets = dets.select(dets.conf > 0.1)
+        run = run_sequence(make_tracker(motion), name, dets, seq.length)
+        inputs.append(SequenceInput(name, seq.gt, run.outputs, seq.length))
+    rules = rules_for("MOT17")
+    ours = score(inputs, rules)
+    theirs = reference.trackeval_inputs(inputs, rules)
+    for seq in inputs:
+        _assert_identical(ours.sequences[seq.name], reference.summarize_trackeval(theirs[seq.name]),
+                          seq.name)
+    _assert_identical(ours.combined, reference.summarize_trackeval(theirs["COMBINED_SEQ"]),
+                      "combined")
