@@ -50,9 +50,6 @@ class SeqEval:
     def frame_of_gt(self) -> np.ndarray:
         return np.repeat(np.arange(self.length), self.pairs.n_rows)
 
-    def frame_of_tracker(self) -> np.ndarray:
-        return np.repeat(np.arange(self.length), self.pairs.n_cols)
-
 
 def frame_offsets(frames: np.ndarray, length: int) -> np.ndarray:
     """CSR offsets (length + 1,) over 0-based frame index for 1-based, sorted `frames`."""

@@ -5,7 +5,6 @@ dataset -> detections -> tracker(motion) -> MOTChallenge outputs -> scorer -> ta
 
 from __future__ import annotations
 
-import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -89,8 +88,10 @@ def run_dataset(
     tracker = make_tracker(motion, motion_params, tracker_params)
     report = RunReport(motion, ds.name, Scores())
     inputs, outputs, test_outputs = [], {}, {}
+    rules = None
     for name in names:
         seq = ds.load(root, name, split, fps=fps)
+        rules = seq.rules
         if seq.gt is None and not seq.det_files():
             report.server_only.append(name)  # nothing to track, nothing to score
             continue
@@ -110,13 +111,9 @@ def run_dataset(
         if test_outputs:
             write_submission(test_outputs, out, bench, "test", f"roadtrack-{motion}")
     if inputs:
-        report.scores = score(inputs, inputs and _rules(ds, root, inputs[0].name, split, fps))
+        report.scores = score(inputs, rules)
     report.scores.server_only = report.server_only
     return report
-
-
-def _rules(ds, root: Path, name: str, split: str, fps: float | None):
-    return ds.load(root, name, split, fps=fps).rules
 
 
 def bench_dataset(
@@ -160,7 +157,3 @@ def bench_dataset(
         for r in out:
             r["fps_ratio_to_constvel"] = r["fps"] / base["fps"]
     return out
-
-
-def median(values: list[float]) -> float:
-    return statistics.median(values)
