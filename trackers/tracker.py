@@ -56,6 +56,8 @@ class TrackerConfig:
     output_coasting: bool = False  # also output confirmed tracks predicted without a match
     output: str = "detection"  # "detection": the matched box; "filter": the Kalman estimate
     use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
+    motion_max_misses: int | None = 5  # tracks unmatched for longer coast on the filter's
+    #   velocity instead of joining the motion model's joint prediction (None: all join)
 
     def __post_init__(self) -> None:
         if self.n_init < 1 or self.max_age < 0:
@@ -157,11 +159,19 @@ class RoadTrack:
         t = self.tracks
         if not len(t):
             return
+        limit = self.config.motion_max_misses
+        joint = slice(None) if limit is None else t.misses <= limit
         state = MotionState(
-            ids=t.ids, positions=t.mean[:, 0:2], velocities=t.mean[:, 4:6],
-            sizes=np.column_stack([t.mean[:, 2] * t.mean[:, 3], t.mean[:, 3]]), types=t.types,
+            ids=t.ids[joint], positions=t.mean[joint, 0:2], velocities=t.mean[joint, 4:6],
+            sizes=np.column_stack([t.mean[joint, 2] * t.mean[joint, 3], t.mean[joint, 3]]),
+            types=t.types[joint],
         )
-        velocity, self.carry = self.motion.predict(state, self.carry)
+        predicted, self.carry = self.motion.predict(state, self.carry)
+        if limit is None:
+            velocity = predicted
+        else:
+            velocity = t.mean[:, 4:6].copy()
+            velocity[joint] = predicted
         if self.config.use_numba:
             kernels.kalman_predict(t.mean, t.cov, np.ascontiguousarray(velocity, np.float64),
                                    True, 1.0, kalman.STD_WEIGHT_POSITION,

@@ -42,6 +42,7 @@ defaults, read from its signature):
     eps              merged agent radius 2 eps, eps in box heights (mean of the pair's); 0.25
     orca_for_interacting  False (paper): interacting agents take v_pref; True: ORCA without the
                      partner's constraint
+    use_numba        the interaction step as one numba pass (default) or the numpy reference
     max_candidates   interaction candidates per agent: its nearest within d_pub (ties by id);
                      None for all. Default: max_neighbors' default (10), the spec's "<= K
                      neighbour pairs"
@@ -58,15 +59,22 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .base import MotionModel, MotionState
+from .interaction_kernel import interaction_step_fast, simcai_frame
 from .interactions import (
     RVO_DEFAULTS,
     InteractionCarry,
     TypeTable,
+    _cos_sin,
     interaction_step,
     resolve_type_params,
 )
 from .orca import orca_velocities
 from .rvo import median
+
+# Up to this many tracks one numba call does the whole frame with all-pairs neighbour search
+# (at 160, about 25k distance tests: still less than building the k-d trees); above it the
+# k-d tree path of `interaction_step_fast` + `orca_velocities` keeps the cost O(n log n).
+FUSED_MAX = 160
 
 
 class SimCAI(MotionModel):
@@ -85,7 +93,8 @@ class SimCAI(MotionModel):
                  max_neighbors: int = RVO_DEFAULTS["max_neighbors"],
                  time_horizon: float = RVO_DEFAULTS["time_horizon"],
                  eps: float = 0.25, orca_for_interacting: bool = False,
-                 max_candidates: int | None = RVO_DEFAULTS["max_neighbors"]) -> None:
+                 max_candidates: int | None = RVO_DEFAULTS["max_neighbors"],
+                 use_numba: bool = True) -> None:
         numbers = {"max_speed_floor": max_speed_floor, "neighbor_dist": neighbor_dist,
                    "time_horizon": time_horizon, "eps": eps}
         for key, value in numbers.items():
@@ -108,6 +117,8 @@ class SimCAI(MotionModel):
             if value is not None:
                 every_type[key] = value
         self.table: TypeTable = resolve_type_params(type_params, every_type)
+        self.use_numba = bool(use_numba)  # the kernels, or the numpy reference they are tested on
+        self._cos_phi, self._sin_phi = _cos_sin(self.table.phi)
         self.max_speed_floor = float(max_speed_floor)
         self.neighbor_dist = float(neighbor_dist)
         self.neighbor_dist_px = None if neighbor_dist_px is None else float(neighbor_dist_px)
@@ -132,8 +143,11 @@ class SimCAI(MotionModel):
         widths, heights = np.maximum(sizes[:, 0], 0.0), np.maximum(sizes[:, 1], 0.0)
         dt = float(state.dt)
 
+        if self.use_numba and n <= FUSED_MAX and not self.orca_for_interacting:
+            return self._predict_fused(state, p, v, widths, heights, types, dt, carry)
         params = self.table.per_agent(types, heights)
-        inter = interaction_step(state.ids, p, v, params, dt, carry, self.max_candidates)
+        step = interaction_step_fast if self.use_numba else interaction_step
+        inter = step(state.ids, p, v, params, dt, carry, self.max_candidates)
 
         # ORCA agents as the rvo model makes them
         radii = self.table.radius_factor[types] * widths / 2
@@ -169,6 +183,27 @@ class SimCAI(MotionModel):
         else:
             out[pairs] = inter.pref_velocities[pairs]
         return out, inter.carry
+
+    def _predict_fused(self, state, p, v, widths, heights, types, dt, carry):
+        """The whole prediction in one numba call (`interaction_kernel.simcai_frame`)."""
+        if not (np.isfinite(p).all() and np.isfinite(v).all()):
+            raise ValueError("positions and velocities must be finite")
+        ids = np.ascontiguousarray(state.ids, np.int64)
+        if len(ids) > 1 and (np.diff(np.sort(ids)) == 0).any():
+            raise ValueError("track ids must be unique within a frame")
+        if ((types < 0) | (types >= len(self.table.tau))).any():
+            self.table.per_agent(types, heights)  # raises, naming the unknown type
+        carry = InteractionCarry.empty() if carry is None else carry
+        t = self.table
+        out, pairs, frames, merged = simcai_frame(
+            ids, p, v, widths, heights, types, t.radius_factor, t.max_speed_factor, t.d_pub,
+            t.d_soc, t.tau, self._cos_phi, self._sin_phi, t.rho, self.max_speed_floor,
+            self.neighbor_dist, -1.0 if self.neighbor_dist_px is None else self.neighbor_dist_px,
+            self.max_neighbors, float(self.time_horizon), self.eps, dt,
+            -1 if self.max_candidates is None else self.max_candidates,
+            carry.intent_pairs.reshape(-1, 2), carry.intent_frames,
+            carry.merged_pairs.reshape(-1, 2))
+        return out, InteractionCarry(pairs, frames, merged)
 
     def _orca(self, pos, vel, pref, rad, vmax, neighbor_dist, dt) -> np.ndarray:
         return orca_velocities(pos, vel, pref, rad, vmax, neighbor_dist, self.max_neighbors,
