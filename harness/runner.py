@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
-from roadtrack.trackers.agents import agent_types_from_classes
+from roadtrack.trackers.agents import agent_types
 from roadtrack.trackers.tracker import STAGES, RoadTrack
 
 
@@ -37,7 +37,7 @@ def run_sequence(tracker: RoadTrack, name: str, detections: Boxes, length: int) 
     """Track frames 1..length; the tracker is reset first."""
     tracker.reset()
     offsets = detections.frame_offsets(length)
-    types = agent_types_from_classes(detections.cls)
+    types = agent_types(detections.cls, detections.xywh)
     frames, ids, boxes = [], [], []
     for f in range(1, length + 1):
         a, b = offsets[f], offsets[f + 1]

@@ -54,3 +54,34 @@ def parse_agent_type(name: str) -> AgentType:
         return AgentType[name.upper()]
     except KeyError:
         raise ValueError(f"unknown agent type {name!r}; known: {', '.join(AGENT_TYPES)}") from None
+
+
+# Box-geometry rule for detections without a class (shared/docs/simcai.md, "Agent types"),
+# on the aspect ratio alone: without a camera model size says nothing about depth.
+#   h / w >= 2.0          pedestrian   (upright person)
+#   1.3 <= h / w < 2.0    two_wheeler  (a rider on a bicycle or motorcycle)
+#   w / h >= 1.2          car          (wider than tall: cars, rickshaws, buses seen from the side)
+#   otherwise             unknown      (generic parameters)
+PEDESTRIAN_MIN_ASPECT = 2.0
+TWO_WHEELER_MIN_ASPECT = 1.3
+CAR_MIN_WIDTH_RATIO = 1.2
+
+
+def agent_types_from_boxes(xywh: np.ndarray) -> np.ndarray:
+    """Agent type per box (x, y, w, h) from its aspect ratio (the rule above)."""
+    xywh = np.asarray(xywh, np.float64).reshape(-1, 4)
+    w, h = np.maximum(xywh[:, 2], 1e-9), np.maximum(xywh[:, 3], 1e-9)
+    out = np.full(len(xywh), int(AgentType.UNKNOWN), np.int64)
+    out[h / w >= TWO_WHEELER_MIN_ASPECT] = int(AgentType.TWO_WHEELER)
+    out[h / w >= PEDESTRIAN_MIN_ASPECT] = int(AgentType.PEDESTRIAN)
+    out[w / h >= CAR_MIN_WIDTH_RATIO] = int(AgentType.CAR)
+    return out
+
+
+def agent_types(classes: np.ndarray, xywh: np.ndarray, geometry: bool = True) -> np.ndarray:
+    """The detector's class where there is one, else (if `geometry`) the box rule, else unknown."""
+    types = agent_types_from_classes(classes)
+    if geometry:
+        unknown = types == int(AgentType.UNKNOWN)
+        types[unknown] = agent_types_from_boxes(np.asarray(xywh)[unknown])
+    return types
