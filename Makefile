@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint bench peers clean
 
 install: $(STAMP)
 
@@ -31,6 +31,21 @@ lint: install
 
 bench: install
 	$(THREADS) $(VENV)/bin/harness bench --scorer --data-root $(DATA) --json results/bench/scorer.json
+	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset mot15 \
+	  --data-root $(DATA) --sequences KITTI-13,KITTI-17,TUD-Campus,TUD-Stadtmitte,Venice-2 \
+	  --detections public:det_frcnn.txt --json results/bench/mot15.json
+	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset mot17 \
+	  --data-root $(DATA) --json results/bench/mot17.json
+	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset traf \
+	  --data-root $(DATA) --json results/bench/traf.json
+
+# Peer trackers (roboflow `trackers` 2.6.1) on the same detections, in their own venv: it
+# hard-requires opencv-python, so it is never a dependency of ours. Then our scorer scores them.
+peers: install
+	test -x .venv-peers/bin/python || ($(PYTHON) -m venv .venv-peers && .venv-peers/bin/pip install -q trackers==2.6.1)
+	for d in MOT15 MOT17; do $(THREADS) .venv-peers/bin/python harness/peers.py --data-root $(DATA) --dataset $$d --out results/peers; done
+	for t in SORTTracker ByteTrackTracker; do \
+	  $(VENV)/bin/harness score --benchmark MOT17 --gt-root $(DATA)/MOT17/train --tracker-dir results/peers/MOT17-train/$$t/data | tail -1; done
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info results/demo results/bench
+	rm -rf $(VENV) .venv-peers build dist *.egg-info results/demo results/bench results/peers
