@@ -35,3 +35,24 @@ def test_class_wins_over_geometry_and_geometry_can_be_off() -> None:
     assert agent_types(np.array([3, -1]), boxes, geometry=False).tolist() == [
         AgentType.CAR, AgentType.UNKNOWN]
     assert parse_agent_type("Two_Wheeler") is AgentType.TWO_WHEELER
+
+
+def test_per_type_parameters_reach_the_models() -> None:
+    import pytest
+
+    from roadtrack.trackers.motion import MotionState, get_motion_model
+
+    # two agents heading for each other; one of them is a bus whose max speed we cap at 0
+    state = MotionState(np.array([1, 2]), np.array([[0.0, 0.0], [30.0, 0.0]]),
+                        np.array([[2.0, 0.0], [-2.0, 0.0]]), np.array([[20.0, 40.0]] * 2),
+                        np.array([int(AgentType.PEDESTRIAN), int(AgentType.BUS_TRUCK)]))
+    for name in ("rvo", "socialforce"):
+        plain, _ = get_motion_model(name).predict(state)
+        capped, _ = get_motion_model(
+            name, type_params={"bus_truck": {"max_speed_factor": 0.0}}, **(
+                {"max_speed_floor": 0.0})).predict(state)
+        assert np.linalg.norm(capped[1]) == 0.0 and np.linalg.norm(plain[1]) > 0, name
+        with pytest.raises(ValueError, match="unknown agent type 'lorry'"):
+            get_motion_model(name, type_params={"lorry": {"radius_factor": 1.0}})
+        with pytest.raises(ValueError, match="no parameter 'mass'"):
+            get_motion_model(name, type_params={"car": {"mass": 1.0}})

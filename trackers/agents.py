@@ -85,3 +85,22 @@ def agent_types(classes: np.ndarray, xywh: np.ndarray, geometry: bool = True) ->
         unknown = types == int(AgentType.UNKNOWN)
         types[unknown] = agent_types_from_boxes(np.asarray(xywh)[unknown])
     return types
+
+
+def per_type_table(defaults: dict[str, float], overrides: dict[str, dict] | None,
+                   model: str) -> dict[str, np.ndarray]:
+    """{key: (n_types,) array} from scalar defaults and {type name: {key: value}} overrides.
+
+    Unknown type names or keys are a ValueError naming them and the model.
+    """
+    table = {key: np.full(len(AgentType), float(value)) for key, value in defaults.items()}
+    for name, values in (overrides or {}).items():
+        agent = parse_agent_type(str(name))
+        for key, value in dict(values).items():
+            if key not in table:
+                raise ValueError(f"{model}: type_params[{name!r}] has no parameter {key!r}; "
+                                 f"per-type parameters: {', '.join(sorted(table))}")
+            if not np.isfinite(float(value)) or float(value) < 0:
+                raise ValueError(f"{model}: type_params[{name!r}][{key!r}] must be >= 0")
+            table[key][int(agent)] = float(value)
+    return table

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..agents import per_type_table
 from .base import MotionModel, MotionState
 from .orca import orca_velocities
 
@@ -48,6 +49,8 @@ class RVO(MotionModel):
         height), px/frame (default 1.2): ORCA never speeds a track up by more than 20 %.
     max_speed_floor: box heights per frame (default 0.02): the max speed of a (nearly)
         stationary track, so a neighbour can still push it aside.
+    type_params: per agent type overrides of radius_factor and max_speed_factor, e.g.
+        {"bus_truck": {"radius_factor": 0.8}} (type names of trackers/agents.py).
     """
 
     name = "rvo"
@@ -55,7 +58,8 @@ class RVO(MotionModel):
     def __init__(self, radius_factor: float = 0.5, neighbor_dist: float = 3.0,
                  neighbor_dist_px: float | None = None, max_neighbors: int = 10,
                  time_horizon: float = 10.0, max_speed_factor: float = 1.2,
-                 max_speed_floor: float = 0.02) -> None:
+                 max_speed_floor: float = 0.02, type_params: dict[str, dict] | None = None
+                 ) -> None:
         checks = {"radius_factor": radius_factor >= 0, "neighbor_dist": neighbor_dist >= 0,
                   "neighbor_dist_px": neighbor_dist_px is None or neighbor_dist_px >= 0,
                   "max_neighbors": max_neighbors >= 0, "time_horizon": time_horizon > 0,
@@ -71,6 +75,10 @@ class RVO(MotionModel):
         self.time_horizon = float(time_horizon)
         self.max_speed_factor = float(max_speed_factor)
         self.max_speed_floor = float(max_speed_floor)
+        table = per_type_table({"radius_factor": self.radius_factor,
+                                "max_speed_factor": self.max_speed_factor}, type_params, "rvo")
+        self.type_radius_factor = table["radius_factor"]
+        self.type_max_speed_factor = table["max_speed_factor"]
 
     def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, Any]:
         n = len(state)
@@ -79,13 +87,15 @@ class RVO(MotionModel):
         sizes = np.asarray(state.sizes, np.float64)
         heights = np.maximum(sizes[:, 1], 0.0)
         pref = np.asarray(state.velocities, np.float64)
-        radii = self.radius_factor * np.maximum(sizes[:, 0], 0.0) / 2
+        types = np.asarray(state.types, np.int64)
+        radii = self.type_radius_factor[types] * np.maximum(sizes[:, 0], 0.0) / 2
         if self.neighbor_dist_px is not None:
             neighbor_dist = self.neighbor_dist_px
         else:
             neighbor_dist = self.neighbor_dist * median(heights)
         speed = np.sqrt(pref[:, 0] * pref[:, 0] + pref[:, 1] * pref[:, 1])
-        max_speeds = np.maximum(self.max_speed_factor * speed, self.max_speed_floor * heights)
+        max_speeds = np.maximum(self.type_max_speed_factor[types] * speed,
+                                self.max_speed_floor * heights)
         velocities = orca_velocities(state.positions, pref, pref, radii, max_speeds,
                                      neighbor_dist, self.max_neighbors, self.time_horizon,
                                      float(state.dt))

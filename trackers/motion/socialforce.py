@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..agents import per_type_table
 from .base import MotionModel, MotionState
 
 POTENTIALS = ("elliptical", "circular")
@@ -133,7 +134,8 @@ class SocialForce(MotionModel):
                  relaxation_time: float = 12.5, fov_half_angle_deg: float = 100.0,
                  fov_weight: float = 0.5, potential: str = "elliptical",
                  radius_factor: float = 1.0, neighbor_dist: float = 3.0,
-                 max_speed_factor: float = 1.3, max_speed_floor: float = 0.01) -> None:
+                 max_speed_factor: float = 1.3, max_speed_floor: float = 0.01,
+                 type_params: dict[str, dict] | None = None) -> None:
         numbers = {"v0": v0, "sigma": sigma, "step_time": step_time,
                    "relaxation_time": relaxation_time, "fov_half_angle_deg": fov_half_angle_deg,
                    "fov_weight": fov_weight, "radius_factor": radius_factor,
@@ -157,6 +159,12 @@ class SocialForce(MotionModel):
         self.fov_half_angle_deg, self.fov_weight = float(fov_half_angle_deg), float(fov_weight)
         self.potential, self.radius_factor = potential, float(radius_factor)
         self.neighbor_dist = float(neighbor_dist)
+        # per agent type: radius_factor (circular potential) and max_speed_factor
+        table = per_type_table({"radius_factor": float(radius_factor),
+                                "max_speed_factor": float(max_speed_factor)}, type_params,
+                               "socialforce")
+        self.type_radius_factor = table["radius_factor"]
+        self.type_max_speed_factor = table["max_speed_factor"]
         self.max_speed_factor, self.max_speed_floor = float(max_speed_factor), float(
             max_speed_floor)
 
@@ -226,16 +234,18 @@ class SocialForce(MotionModel):
         v_pref = np.asarray(v_pref, float).reshape(n, 2)
         sizes = np.asarray(state.sizes, float).reshape(n, 2)
         h = np.maximum(sizes[:, 1], _MIN_HEIGHT)
+        types = np.asarray(state.types, np.int64).reshape(n)
         acc = (v_pref - vel) / self.relaxation_time
         i, j = self.neighbours(pos, h)
         if len(i):
-            radius_sum = self.radius_factor * (sizes[i, 0] + sizes[j, 0]) / 2.0
+            rf = self.type_radius_factor[types]
+            radius_sum = (rf[i] * sizes[i, 0] + rf[j] * sizes[j, 0]) / 2.0
             f = self.pair_force(pos[i] - pos[j], vel[j] * self.step_time, h[i], radius_sum)
             f *= self.fov_weights(v_pref[i], f)[:, None]
             acc[:, 0] += np.bincount(i, weights=f[:, 0], minlength=n)
             acc[:, 1] += np.bincount(i, weights=f[:, 1], minlength=n)
         new = vel + state.dt * acc
-        v_max = self.max_speed_factor * _norm(v_pref) + self.max_speed_floor * h
+        v_max = self.type_max_speed_factor[types] * _norm(v_pref) + self.max_speed_floor * h
         speed = _norm(new)
         over = speed > v_max
         return new * np.where(over, v_max / np.where(over, speed, 1.0), 1.0)[:, None]
