@@ -1,0 +1,1 @@
+"""Detection and appearance stage: detector and embedder registries, content-addressed cache."""
