@@ -1,3 +1,3 @@
 """Detection and appearance stage: detector and embedder registries, content-addressed cache."""
 
-from . import embedders, maskrcnn  # noqa: F401 (registers)
+from . import embedders, gtnoise, hog, maskrcnn, public  # noqa: F401 (registers)
