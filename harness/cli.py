@@ -86,10 +86,18 @@ def _params(text: str) -> dict:
 def _add_tracking_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dataset", help="dataset name (harness datasets list)")
     p.add_argument("--sequences", type=_csv_list, help="comma-separated subset of sequences")
-    p.add_argument("--detections", help="public[:FILE] (the sequence's det/FILE, default "
-                   "det.txt) or gt-noise (simulated from gt); default: public if the "
-                   "sequence has det/, else gt-noise")
+    p.add_argument("--detections", help="NAME[:ARG]: public[:FILE] (the sequence's det/FILE, "
+                   "default det.txt), gt-noise[:PRESET] (simulated from gt: maskrcnn-like, "
+                   "clean, noisy), hog, maskrcnn; default: public if the sequence has det/, "
+                   "else gt-noise")
     p.add_argument("--min-score", type=float, help="drop detections scoring below this")
+    p.add_argument("--embedder", help="appearance features for the tracker's cosine term "
+                   "(cnn, hist); weight it with --tracker-param lambda_appearance=0.3")
+    p.add_argument("--weights", help="weights file of the detector (maskrcnn)")
+    p.add_argument("--cache-dir", help="stage cache (default: $ROADTRACK_CACHE, else "
+                   "results/cache)")
+    p.add_argument("--no-cache", action="store_true", help="compute detections afresh, "
+                   "store nothing")
     p.add_argument("--tracker-param", type=_params, default={}, metavar="K=V,...",
                    help="tracker parameters, e.g. n_init=3,max_age=30 (trackers/tracker.py)")
     p.add_argument("--data-root", help="folder holding the datasets "
@@ -124,6 +132,31 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
     _add_tracking_options(p)
 
 
+def _add_detect(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("detect", help="fill the detection (and feature) cache ahead of time")
+    p.add_argument("--dataset", required=True)
+    p.add_argument("--detector", required=True, help="NAME[:ARG], as --detections of run")
+    p.add_argument("--embedder", help="also compute appearance features (cnn, hist)")
+    p.add_argument("--sequences", type=_csv_list)
+    p.add_argument("--split", default="train", choices=["train", "test"])
+    p.add_argument("--weights", help="weights file of the detector")
+    p.add_argument("--seed", type=int, default=0, help="seed of simulated detections")
+    p.add_argument("--cache-dir", help="default: $ROADTRACK_CACHE, else results/cache")
+    p.add_argument("--data-root")
+    p.add_argument("--config")
+
+
+def _add_cache(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("cache", help="list or clear the detection and feature cache")
+    csub = p.add_subparsers(dest="cache_command", required=True, metavar="{ls,clear}")
+    lp = csub.add_parser("ls", help="one line per entry: kind, sequence, source, size, age")
+    lp.add_argument("--json", action="store_true", help="print JSON instead")
+    lp.add_argument("--cache-dir")
+    cp = csub.add_parser("clear", help="delete entries")
+    cp.add_argument("--older-than", help="only entries older than this (90s, 30m, 12h, 7d)")
+    cp.add_argument("--cache-dir")
+
+
 def _add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks: tracker-only FPS per stage and motion model, "
                        "or the scorer (single thread)")
@@ -131,6 +164,10 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                    help="time our scorer against TrackEval 1.3.0 on the Lif_T MOT17 outputs")
     p.add_argument("--motion", type=_csv_list, help="motion models to time, e.g. "
                    "constvel,simcai (with --dataset)")
+    p.add_argument("--detector", help="time a detection source on the dataset's frames "
+                   "(hog, maskrcnn), per --batch-sizes")
+    p.add_argument("--batch-sizes", type=_csv_list, default=["1", "4"],
+                   help="detector batch sizes to time (default 1,4)")
     p.add_argument("--repeats", type=int, default=None,
                    help="timed runs after a warm-up (default: 5 for --scorer, 3 for --motion)")
     _add_tracking_options(p)
@@ -152,6 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_score(sub)
     _add_run(sub)
     _add_compare(sub)
+    _add_detect(sub)
+    _add_cache(sub)
     _add_bench(sub)
     _add_demo(sub)
     return parser
@@ -227,6 +266,14 @@ def _data_root(args: argparse.Namespace):
     return registry.resolve_data_root(args.data_root, config.data_root), config
 
 
+def _stage_cache(args: argparse.Namespace):
+    from .detection.cache import StageCache, resolve_cache_dir
+
+    if getattr(args, "no_cache", False):
+        return None
+    return StageCache(resolve_cache_dir(args.cache_dir))
+
+
 def _run_one(args: argparse.Namespace, motion: str, motion_param: dict, out: Path | None):
     from .experiment import run_dataset
 
@@ -242,6 +289,7 @@ def _run_one(args: argparse.Namespace, motion: str, motion_param: dict, out: Pat
         tracker_params={**config.tracker_params(args.dataset, args.detections),
                         **args.tracker_param},
         out=out, fps=args.fps or config.fps(args.dataset), seed=args.seed,
+        cache=_stage_cache(args), weights=args.weights, embedder=args.embedder,
     )
 
 
@@ -258,7 +306,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         payload[motion] = {**report.scores.to_json(), "fps": report.fps()}
     frame = pd.DataFrame.from_dict(rows, orient="index")
     frame.index.name = "motion"
-    print(f"{args.dataset}: {len(report.results)} sequences, same detections for every model")
+    print(f"{args.dataset}: {len(report.results)} sequences, same detections for every model "
+          f"({report.detections})")
     print(frame.to_string(formatters={"IDSW": "{:d}".format, "FPS": "{:.0f}".format},
                           float_format="{:.1f}".format))
     if args.json:
@@ -279,7 +328,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         row["FPS"] = fps[name]
     if report.scores.combined:
         report.scores.combined["FPS"] = fps["combined"]
-    print(f"{report.motion} on {report.dataset}: {len(report.results)} sequences")
+    print(f"{report.motion} on {report.dataset}: {len(report.results)} sequences, "
+          f"detections: {report.detections}")
     print(format_table(report.scores))
     if report.outputs_dir:
         print(f"outputs: {report.outputs_dir}")
@@ -288,11 +338,87 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
-    if args.scorer == bool(args.motion):
-        raise ValueError("say what to benchmark: --scorer, or --motion M[,M...] --dataset D")
+def _cmd_detect(args: argparse.Namespace) -> int:
+    from roadtrack.datasets.registry import get_dataset
+
+    from .detection.stage import detect, embed, make_embedder
+    from .experiment import _detector, caption
+
     root, config = _data_root(args)
-    if args.motion:
+    cache = _stage_cache(args)
+    ds = get_dataset(args.dataset)
+    detector = _detector(args.detector, args.seed, args.weights)
+    embedder = make_embedder(args.embedder) if args.embedder else None
+    print(f"{caption(detector)} on {ds.name}, cache {cache.root}")
+    for name in args.sequences or ds.sequences(root, args.split):
+        seq = ds.load(root, name, args.split, fps=config.fps(args.dataset))
+        result = detect(seq, detector, cache)
+        state = "reused cache entry" if result.reused else f"computed in {result.seconds:.2f} s"
+        line = f"  {name:<18} {len(result.detections):>7} detections  {state}"
+        if embedder is not None:
+            features, reused = embed(seq, result, embedder, cache)
+            line += f"; features {features.shape[1]}-d " + ("reused" if reused else "computed")
+        print(line)
+    return 0
+
+
+def _cmd_cache(args: argparse.Namespace) -> int:
+    import json
+    import time as _time
+
+    from .detection.cache import StageCache, parse_age, resolve_cache_dir
+
+    cache = StageCache(resolve_cache_dir(args.cache_dir))
+    if args.cache_command == "clear":
+        older = parse_age(args.older_than) if args.older_than else None
+        print(f"removed {cache.clear(older)} entries from {cache.root}")
+        return 0
+    entries = cache.entries()
+    if args.json:
+        print(json.dumps([e.__dict__ for e in entries], indent=1, default=str))
+        return 0
+    now = _time.time()
+    for e in entries:
+        source = e.key.get("source") or e.key.get("embedder") or {}
+        name = source.get("detector") or source.get("embedder") or "?"
+        seq = e.key.get("sequence", "")
+        print(f"{e.kind:<10} {e.hash}  {seq:<18} {name:<12} {e.bytes / 1024:8.1f} KiB  "
+              f"{(now - e.created) / 3600:6.1f} h ago")
+    print(f"{len(entries)} entries in {cache.root}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    chosen = [bool(args.scorer), bool(args.motion), bool(args.detector or args.embedder)]
+    if sum(chosen) != 1:
+        raise ValueError("say what to benchmark (one of): --scorer; --motion M[,M...] "
+                         "--dataset D; --detector NAME and/or --embedder NAME --dataset D")
+    root, config = _data_root(args)
+    if args.detector or args.embedder:
+        from roadtrack.datasets.registry import get_dataset
+
+        from .detection.bench import bench_detector, bench_embedder
+        from .detection.stage import make_embedder
+        from .experiment import _detector
+        from .fingerprint import fingerprint
+
+        if not args.dataset:
+            raise ValueError("--detector/--embedder need --dataset")
+        ds = get_dataset(args.dataset)
+        seqs = [ds.load(root, n) for n in args.sequences or ds.sequences(root)]
+        results = []
+        if args.detector:
+            results += bench_detector(_detector(args.detector, 0, args.weights), seqs,
+                                      [int(b) for b in args.batch_sizes], args.repeats or 3)
+        if args.embedder:
+            results += bench_embedder(make_embedder(args.embedder), seqs, args.repeats or 3)
+        for r in results:
+            rate = (f"{r['fps']:.2f} frames/s" if "fps" in r
+                    else f"{r['crops_per_s']:.0f} crops/s")
+            print(f"{r['stage']:<10} {r['component']:<10} batch {r['batch_size']}  "
+                  f"{r['device']:<5} {rate}")
+        result = {"results": results, "fingerprint": fingerprint()}
+    elif args.motion:
         from .experiment import bench_dataset
         from .fingerprint import fingerprint
 
@@ -341,7 +467,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 COMMANDS = {
     "datasets": _cmd_datasets, "score": _cmd_score, "run": _cmd_run, "compare": _cmd_compare,
-    "bench": _cmd_bench,
+    "detect": _cmd_detect, "cache": _cmd_cache, "bench": _cmd_bench,
     "demo": _cmd_demo,
 }
 

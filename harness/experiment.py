@@ -5,6 +5,7 @@ dataset -> detections -> tracker(motion) -> MOTChallenge outputs -> scorer -> ta
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,9 @@ from roadtrack.datasets.sequence import Sequence
 from roadtrack.trackers.motion import get_motion_model
 from roadtrack.trackers.tracker import STAGES, RoadTrack, TrackerConfig
 
-from .gtdets import detections_from_gt
+from .detection.base import DETECTORS, Detector, Embedder
+from .detection.cache import StageCache
+from .detection.stage import StageResult, detect, embed, make_detector, make_embedder, parse_spec
 from .runner import RunResult, run_sequence
 from .scoring import Scores, SequenceInput, score
 from .submission import write_outputs, write_submission
@@ -25,30 +28,36 @@ from .submission import write_outputs, write_submission
 GT_NOISE = "gt-noise"
 
 
-def parse_detections(spec: str) -> tuple[str, str | None]:
-    """'public', 'public:det_frcnn.txt' or 'gt-noise' -> (source, argument)."""
-    source, _, arg = spec.partition(":")
-    if source not in ("public", GT_NOISE):
-        raise ValueError(f"unknown detection source {source!r}; known: public[:FILE], {GT_NOISE}")
-    return source, (arg or None)
-
-
 def default_detections(seq: Sequence) -> str:
     """Public detections where the dataset has them, else simulated from gt (TRAF)."""
     return "public" if seq.det_files() else GT_NOISE
 
 
-def load_detections(seq: Sequence, spec: str, min_score: float | None, seed: int = 0) -> Boxes:
-    source, arg = parse_detections(spec)
-    if source == "public":
-        boxes = seq.detections(arg or "det.txt")
-    else:
-        if seq.gt is None:
-            raise ValueError(f"{seq.name}: {GT_NOISE} needs ground truth, and it has none")
-        boxes = detections_from_gt(seq.gt, seq.name, seed)
+def _detector(spec: str, seed: int, weights: str | None) -> Detector:
+    name, _ = parse_spec(spec)
+    accepts = inspect.signature(DETECTORS[name]).parameters
+    return make_detector(spec, weights=weights, **({"seed": seed} if "seed" in accepts else {}))
+
+
+def caption(detector: Detector) -> str:
+    """How a table names its detections, e.g. 'gt-noise maskrcnn-like seed 0'."""
+    describe = getattr(detector, "describe", None)
+    return describe() if describe else detector.name
+
+
+def load_detections(seq: Sequence, spec: str, min_score: float | None, seed: int = 0,
+                    cache: StageCache | None = None, weights: str | None = None,
+                    embedder: Embedder | None = None
+                    ) -> tuple[Boxes, np.ndarray | None, StageResult]:
+    """Detections (and appearance features) of one sequence, through the stage cache."""
+    result = detect(seq, _detector(spec, seed, weights), cache)
+    boxes = result.detections
+    features = embed(seq, result, embedder, cache)[0] if embedder is not None else None
     if min_score is not None:
-        boxes = boxes.select(boxes.conf >= min_score)
-    return boxes
+        keep = boxes.conf >= min_score
+        boxes = boxes.select(keep)
+        features = None if features is None else features[keep]
+    return boxes, features, result
 
 
 @dataclass
@@ -59,6 +68,7 @@ class RunReport:
     results: list[RunResult] = field(default_factory=list)
     server_only: list[str] = field(default_factory=list)
     outputs_dir: Path | None = None
+    detections: str = ""  # caption: which detections every number used
 
     def fps(self) -> dict[str, float]:
         out = {r.name: r.fps for r in self.results}
@@ -82,6 +92,7 @@ def run_dataset(
     split: str = "train", detections: str | None = None, min_score: float | None = None,
     motion_params: dict[str, Any] | None = None, tracker_params: dict[str, Any] | None = None,
     out: Path | None = None, fps: float | None = None, seed: int = 0,
+    cache: StageCache | None = None, weights: str | None = None, embedder: str | None = None,
 ) -> RunReport:
     ds = get_dataset(dataset)
     names = sequences or ds.sequences(root, split)
@@ -95,8 +106,12 @@ def run_dataset(
         if seq.gt is None and not seq.det_files():
             report.server_only.append(name)  # nothing to track, nothing to score
             continue
-        dets = load_detections(seq, detections or default_detections(seq), min_score, seed)
-        result = run_sequence(tracker, name, dets, seq.info.length)
+        spec = detections or default_detections(seq)
+        dets, features, stage = load_detections(
+            seq, spec, min_score, seed, cache, weights,
+            make_embedder(embedder) if embedder else None)
+        report.detections = caption(_detector(spec, seed, weights))
+        result = run_sequence(tracker, name, dets, seq.info.length, features)
         report.results.append(result)
         if seq.server_only:
             report.server_only.append(name)
@@ -130,7 +145,7 @@ def bench_dataset(
         if seq.gt is None and not seq.det_files():
             continue
         loaded.append((seq, load_detections(seq, detections or default_detections(seq),
-                                            min_score)))
+                                            min_score)[0]))
     out = []
     for motion in motions:
         tracker = make_tracker(motion, None, tracker_params)

@@ -33,15 +33,21 @@ class RunResult:
         return self.frames / (total / 1e9) if total > 0 else float("inf")
 
 
-def run_sequence(tracker: RoadTrack, name: str, detections: Boxes, length: int) -> RunResult:
-    """Track frames 1..length; the tracker is reset first."""
+def run_sequence(tracker: RoadTrack, name: str, detections: Boxes, length: int,
+                 features: np.ndarray | None = None) -> RunResult:
+    """Track frames 1..length; the tracker is reset first. `features` (n, d), aligned with the
+    detections, feed the appearance term; frames whose features are missing (NaN) go without."""
     tracker.reset()
     offsets = detections.frame_offsets(length)
     types = agent_types(detections.cls, detections.xywh)
     frames, ids, boxes = [], [], []
     for f in range(1, length + 1):
         a, b = offsets[f], offsets[f + 1]
-        out_ids, out_boxes = tracker.update(detections.xywh[a:b], detections.conf[a:b], types[a:b])
+        frame_features = None
+        if features is not None and b > a and not np.isnan(features[a:b]).any():
+            frame_features = features[a:b]
+        out_ids, out_boxes = tracker.update(detections.xywh[a:b], detections.conf[a:b],
+                                            types[a:b], frame_features)
         frames.append(np.full(len(out_ids), f))
         ids.append(out_ids)
         boxes.append(out_boxes)

@@ -199,7 +199,8 @@ class RoadTrack:
         if lam > 0 and features is not None and t.features is not None:
             cosine = 1.0 - t.features @ _normalise(features).T
             gated = cost >= INFEASIBLE
-            cost = lam * cosine + (1 - lam) * cost
+            # tracks born in frames without features have NaN appearance: IoU alone there
+            cost = np.where(np.isnan(cosine), cost, lam * cosine + (1 - lam) * cost)
             cost[gated] = INFEASIBLE
         return cost
 
@@ -271,10 +272,18 @@ class RoadTrack:
                 hits=np.ones(n, np.int64), misses=np.zeros(n, np.int64),
                 confirmed=np.full(n, cfg.n_init <= 1), types=types[births].astype(np.int64),
                 observed=boxes[births].copy(),
-                features=None if features is None else _normalise(features[births]),
+                features=self._birth_features(features, births),
             )
             self.next_id += n
             t.append(born)
+
+    def _birth_features(self, features: np.ndarray | None, births: np.ndarray
+                        ) -> np.ndarray | None:
+        """Appearance of new tracks: NaN (unknown) when this frame came without features."""
+        known = self.tracks.features
+        if features is not None:
+            return _normalise(features[births])
+        return None if known is None else np.full((len(births), known.shape[1]), np.nan)
 
     # -- one frame -----------------------------------------------------------------------
 
