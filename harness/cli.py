@@ -267,11 +267,13 @@ def _data_root(args: argparse.Namespace):
 
 
 def _stage_cache(args: argparse.Namespace):
+    from .config import load_config
     from .detection.cache import StageCache, resolve_cache_dir
 
     if getattr(args, "no_cache", False):
         return None
-    return StageCache(resolve_cache_dir(args.cache_dir))
+    config = load_config(getattr(args, "config", None))
+    return StageCache(resolve_cache_dir(args.cache_dir, config.cache_dir))
 
 
 def _run_one(args: argparse.Namespace, motion: str, motion_param: dict, out: Path | None):
@@ -334,7 +336,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if report.outputs_dir:
         print(f"outputs: {report.outputs_dir}")
     if args.json:
-        write_json(report.scores, args.json, {"fps": fps})
+        write_json(report.scores, args.json, {"fps": fps, "detections": {
+            "caption": report.detections, "source": report.detection_params}})
     return 0
 
 

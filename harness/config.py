@@ -2,6 +2,7 @@
 
 ```yaml
 data_root: ../data            # relative to this file; --data-root and $ROADTRACK_DATA win
+cache_dir: ../results/cache   # detection/feature cache; --cache-dir and $ROADTRACK_CACHE win
 tracker: {max_age: 120}       # TrackerConfig fields for every dataset
 motion:
   simcai: {tau: 10}           # constructor parameters of a motion model
@@ -60,6 +61,7 @@ class DatasetOptions:
 @dataclass(frozen=True)
 class Config:
     data_root: str | None = None
+    cache_dir: str | None = None
     datasets: dict[str, DatasetOptions] = field(default_factory=dict)
     tracker: dict[str, Any] = field(default_factory=dict)
     motion: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -141,10 +143,15 @@ def load_config(path: str | Path | None) -> Config:
         where = None if line is None else line + 1
         raise DataError(path, f"not valid YAML: {exc}", where) from None
     _expect(path, "top level", data, (dict,), "a mapping")
-    _unknown(path, "", set(data), {"data_root", "datasets", "tracker", "motion"})
+    _unknown(path, "", set(data), {"data_root", "cache_dir", "datasets", "tracker", "motion"})
     root = data.get("data_root")
     if root is not None:
         _expect(path, "data_root", root, (str,), "a folder path")
+    cache_dir = data.get("cache_dir")
+    if cache_dir is not None:
+        _expect(path, "cache_dir", cache_dir, (str,), "a folder path")
+        if not Path(cache_dir).is_absolute():
+            cache_dir = str((path.parent / cache_dir).resolve())
     datasets: dict[str, DatasetOptions] = {}
     sections = _expect(path, "datasets", data.get("datasets") or {}, (dict,),
                        "a mapping of dataset name to options")
@@ -168,4 +175,4 @@ def load_config(path: str | Path | None) -> Config:
         motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file
-    return Config(root, datasets, tracker, motion)
+    return Config(root, cache_dir, datasets, tracker, motion)

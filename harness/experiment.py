@@ -69,6 +69,7 @@ class RunReport:
     server_only: list[str] = field(default_factory=list)
     outputs_dir: Path | None = None
     detections: str = ""  # caption: which detections every number used
+    detection_params: dict = field(default_factory=dict)  # the source's full fingerprint
 
     def fps(self) -> dict[str, float]:
         out = {r.name: r.fps for r in self.results}
@@ -111,6 +112,7 @@ def run_dataset(
             seq, spec, min_score, seed, cache, weights,
             make_embedder(embedder) if embedder else None)
         report.detections = caption(_detector(spec, seed, weights))
+        report.detection_params = stage.key["source"]
         result = run_sequence(tracker, name, dets, seq.info.length, features)
         report.results.append(result)
         if seq.server_only:

@@ -32,7 +32,12 @@ def test_run_with_a_preset_and_an_embedder(shared_data: Path, tmp_path: Path, ca
                  "--cache-dir", str(tmp_path / "c"), "--out", str(tmp_path / "o"),
                  "--json", str(out)]) == 0
     assert "detections: gt-noise clean seed 0" in capsys.readouterr().out
-    assert json.loads(out.read_text())["combined"]["MOTA"] > 95  # clean: nearly perfect
+    data = json.loads(out.read_text())
+    assert data["combined"]["MOTA"] > 95  # clean: nearly perfect
+    # the simulation's parameters are recorded with the result
+    assert data["detections"]["caption"] == "gt-noise clean seed 0"
+    assert data["detections"]["source"]["preset"] == "clean"
+    assert data["detections"]["source"]["fp_per_frame"] == 0
     # appearance features from the real frames (MOT17 ships the first few) feed lambda1
     assert main(["run", "--motion", "constvel", "--dataset", "mot17", "--data-root",
                  str(shared_data), "--sequences", "MOT17-09-FRCNN", "--embedder", "hist",

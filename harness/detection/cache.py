@@ -35,9 +35,10 @@ class CorruptEntryWarning(UserWarning):
     """A cache entry failed its checksum; it is recomputed."""
 
 
-def resolve_cache_dir(cli_value: str | Path | None = None) -> Path:
-    """--cache-dir, else $ROADTRACK_CACHE, else results/cache."""
-    return Path(cli_value or os.environ.get(CACHE_ENV) or DEFAULT_CACHE)
+def resolve_cache_dir(cli_value: str | Path | None = None,
+                      config_value: str | Path | None = None) -> Path:
+    """--cache-dir, else $ROADTRACK_CACHE, else the config's cache_dir, else results/cache."""
+    return Path(cli_value or os.environ.get(CACHE_ENV) or config_value or DEFAULT_CACHE)
 
 
 def key_hash(key: dict[str, Any]) -> str:
