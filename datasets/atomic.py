@@ -6,14 +6,14 @@ import os
 from pathlib import Path
 
 
-def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Write to `<path>.tmp` in the same folder, flush, then rename over `path`."""
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write to a temporary name in the same folder, flush to disk, then rename over `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as out:
-            out.write(text)
+        with open(tmp, "wb") as out:
+            out.write(data)
             out.flush()
             os.fsync(out.fileno())
         tmp.replace(path)
@@ -21,3 +21,8 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """UTF-8 text, '\\n' line ends, written as `write_bytes_atomic` does."""
+    return write_bytes_atomic(path, text.encode("utf-8"))

@@ -140,4 +140,4 @@ def test_results_round_trip(tmp_path_factory: pytest.TempPathFactory, rows: list
     np.testing.assert_array_equal(back.id, boxes.id)
     np.testing.assert_allclose(back.xywh, boxes.xywh, atol=5e-4 + 1e-12)
     np.testing.assert_allclose(back.conf, boxes.conf, rtol=1e-5, atol=1e-6)
-    assert not path.with_name("SEQ.txt.tmp").exists()
+    assert not list(path.parent.glob("*.tmp")) and not list(path.parent.glob(".*.tmp"))

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from roadtrack.datasets.atomic import write_bytes_atomic
+
 KINDS = ("detections", "features")
 CACHE_ENV = "ROADTRACK_CACHE"
 DEFAULT_CACHE = Path("results") / "cache"
@@ -47,16 +49,7 @@ def key_hash(key: dict[str, Any]) -> str:
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as out:
-            out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(path, data)
 
 
 @dataclass(frozen=True)

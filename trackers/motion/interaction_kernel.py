@@ -22,6 +22,7 @@ from .interactions import (
     Interactions,
     _cos_sin,
     candidate_pairs,
+    checked_frame,
 )
 from .orca import _nearest_first_kernel, _orca_kernel
 
@@ -270,16 +271,8 @@ def interaction_step_fast(ids: np.ndarray, positions: np.ndarray, velocities: np
                           carry: InteractionCarry | None = None,
                           max_candidates: int | None = None) -> Interactions:
     """Same inputs, outputs and errors as `interactions.interaction_step`."""
-    ids = np.ascontiguousarray(ids, np.int64).reshape(-1)
+    ids, p, v = checked_frame(ids, positions, velocities)
     n = len(ids)
-    p = np.ascontiguousarray(positions, np.float64).reshape(-1, 2)
-    v = np.ascontiguousarray(velocities, np.float64).reshape(-1, 2)
-    if len(p) != n or len(v) != n:
-        raise ValueError(f"{n} ids, {len(p)} positions, {len(v)} velocities")
-    if not (np.isfinite(p).all() and np.isfinite(v).all()):
-        raise ValueError("positions and velocities must be finite")
-    if n > 1 and (np.diff(np.sort(ids)) == 0).any():
-        raise ValueError("track ids must be unique within a frame")
     carry = InteractionCarry.empty() if carry is None else carry
     cap = -1 if max_candidates is None else int(max_candidates)
     brute = n <= BRUTE_FORCE_MAX and cap != 0

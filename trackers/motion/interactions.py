@@ -428,6 +428,23 @@ def _index_of(ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
 # one frame
 
 
+def checked_frame(ids: np.ndarray, positions: np.ndarray, velocities: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Contiguous (ids, positions, velocities) of one frame, or a ValueError saying what is
+    wrong: row counts, non-finite values, repeated track ids."""
+    ids = np.ascontiguousarray(ids, np.int64).reshape(-1)
+    n = len(ids)
+    p = np.ascontiguousarray(positions, np.float64).reshape(-1, 2)
+    v = np.ascontiguousarray(velocities, np.float64).reshape(-1, 2)
+    if len(p) != n or len(v) != n:
+        raise ValueError(f"{n} ids, {len(p)} positions, {len(v)} velocities")
+    if not (np.isfinite(p).all() and np.isfinite(v).all()):
+        raise ValueError("positions and velocities must be finite")
+    if n > 1 and (np.diff(np.sort(ids)) == 0).any():
+        raise ValueError("track ids must be unique within a frame")
+    return ids, p, v
+
+
 def interaction_step(ids: np.ndarray, positions: np.ndarray, velocities: np.ndarray,
                      params: AgentParams, dt: float = 1.0, carry: InteractionCarry | None = None,
                      max_candidates: int | None = None) -> Interactions:
@@ -438,16 +455,8 @@ def interaction_step(ids: np.ndarray, positions: np.ndarray, velocities: np.ndar
     carry from the previous frame (None: the first frame); max_candidates per agent (None: all
     within d_pub). Finite inputs only (ValueError otherwise).
     """
-    ids = np.asarray(ids, np.int64).reshape(-1)
+    ids, p, v = checked_frame(ids, positions, velocities)
     n = len(ids)
-    p = np.asarray(positions, np.float64).reshape(-1, 2)
-    v = np.asarray(velocities, np.float64).reshape(-1, 2)
-    if len(p) != n or len(v) != n:
-        raise ValueError(f"{n} ids, {len(p)} positions, {len(v)} velocities")
-    if not (np.isfinite(p).all() and np.isfinite(v).all()):
-        raise ValueError("positions and velocities must be finite")
-    if len(np.unique(ids)) != n:
-        raise ValueError("track ids must be unique within a frame")
     carry = InteractionCarry.empty() if carry is None else carry
 
     # merged pairs that persist: both tracks present and still overlapping

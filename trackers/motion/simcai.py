@@ -65,6 +65,7 @@ from .interactions import (
     InteractionCarry,
     TypeTable,
     _cos_sin,
+    checked_frame,
     interaction_step,
     resolve_type_params,
 )
@@ -186,11 +187,7 @@ class SimCAI(MotionModel):
 
     def _predict_fused(self, state, p, v, widths, heights, types, dt, carry):
         """The whole prediction in one numba call (`interaction_kernel.simcai_frame`)."""
-        if not (np.isfinite(p).all() and np.isfinite(v).all()):
-            raise ValueError("positions and velocities must be finite")
-        ids = np.ascontiguousarray(state.ids, np.int64)
-        if len(ids) > 1 and (np.diff(np.sort(ids)) == 0).any():
-            raise ValueError("track ids must be unique within a frame")
+        ids, p, v = checked_frame(state.ids, p, v)
         if ((types < 0) | (types >= len(self.table.tau))).any():
             self.table.per_agent(types, heights)  # raises, naming the unknown type
         carry = InteractionCarry.empty() if carry is None else carry
