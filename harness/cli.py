@@ -345,12 +345,12 @@ def _cmd_detect(args: argparse.Namespace) -> int:
     from roadtrack.datasets.registry import get_dataset
 
     from .detection.stage import detect, embed, make_embedder
-    from .experiment import _detector, caption
+    from .experiment import caption, detector_for
 
     root, config = _data_root(args)
     cache = _stage_cache(args)
     ds = get_dataset(args.dataset)
-    detector = _detector(args.detector, args.seed, args.weights)
+    detector = detector_for(args.detector, args.seed, args.weights)
     embedder = make_embedder(args.embedder) if args.embedder else None
     print(f"{caption(detector)} on {ds.name}, cache {cache.root}")
     for name in args.sequences or ds.sequences(root, args.split):
@@ -402,7 +402,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         from .detection.bench import bench_detector, bench_embedder
         from .detection.stage import make_embedder
-        from .experiment import _detector
+        from .experiment import detector_for
         from .fingerprint import fingerprint
 
         if not args.dataset:
@@ -411,7 +411,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         seqs = [ds.load(root, n) for n in args.sequences or ds.sequences(root)]
         results = []
         if args.detector:
-            results += bench_detector(_detector(args.detector, 0, args.weights), seqs,
+            results += bench_detector(detector_for(args.detector, 0, args.weights), seqs,
                                       [int(b) for b in args.batch_sizes], args.repeats or 3)
         if args.embedder:
             results += bench_embedder(make_embedder(args.embedder), seqs, args.repeats or 3)

@@ -56,6 +56,11 @@ def frame_offsets(frames: np.ndarray, length: int) -> np.ndarray:
     return np.searchsorted(frames, np.arange(1, length + 2), side="left")
 
 
+def frame_offsets_of(frames: np.ndarray, length: int) -> np.ndarray:
+    """CSR offsets over 0-based frame index for sorted 0-based `frames` (match lists)."""
+    return np.searchsorted(frames, np.arange(length + 1), side="left")
+
+
 def conflict_frames(
     pairs: FramePairs, candidate: np.ndarray, n_rows: int, n_cols: int
 ) -> np.ndarray:

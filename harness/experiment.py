@@ -33,7 +33,8 @@ def default_detections(seq: Sequence) -> str:
     return "public" if seq.det_files() else GT_NOISE
 
 
-def _detector(spec: str, seed: int, weights: str | None) -> Detector:
+def detector_for(spec: str, seed: int = 0, weights: str | None = None) -> Detector:
+    """The source `spec` names, seeded where it takes a seed."""
     name, _ = parse_spec(spec)
     accepts = inspect.signature(DETECTORS[name]).parameters
     return make_detector(spec, weights=weights, **({"seed": seed} if "seed" in accepts else {}))
@@ -45,12 +46,11 @@ def caption(detector: Detector) -> str:
     return describe() if describe else detector.name
 
 
-def load_detections(seq: Sequence, spec: str, min_score: float | None, seed: int = 0,
-                    cache: StageCache | None = None, weights: str | None = None,
-                    embedder: Embedder | None = None
+def load_detections(seq: Sequence, detector: Detector, min_score: float | None,
+                    cache: StageCache | None = None, embedder: Embedder | None = None
                     ) -> tuple[Boxes, np.ndarray | None, StageResult]:
     """Detections (and appearance features) of one sequence, through the stage cache."""
-    result = detect(seq, _detector(spec, seed, weights), cache)
+    result = detect(seq, detector, cache)
     boxes = result.detections
     features = embed(seq, result, embedder, cache)[0] if embedder is not None else None
     if min_score is not None:
@@ -101,6 +101,8 @@ def run_dataset(
     report = RunReport(motion, ds.name, Scores())
     inputs, outputs, test_outputs = [], {}, {}
     rules = None
+    detectors: dict[str, Detector] = {}  # one per spec: the default may differ by sequence
+    features_from = make_embedder(embedder) if embedder else None
     for name in names:
         seq = ds.load(root, name, split, fps=fps)
         rules = seq.rules
@@ -108,10 +110,11 @@ def run_dataset(
             report.server_only.append(name)  # nothing to track, nothing to score
             continue
         spec = detections or default_detections(seq)
-        dets, features, stage = load_detections(
-            seq, spec, min_score, seed, cache, weights,
-            make_embedder(embedder) if embedder else None)
-        report.detections = caption(_detector(spec, seed, weights))
+        if spec not in detectors:
+            detectors[spec] = detector_for(spec, seed, weights)
+        dets, features, stage = load_detections(seq, detectors[spec], min_score, cache,
+                                                features_from)
+        report.detections = caption(detectors[spec])
         report.detection_params = stage.key["source"]
         result = run_sequence(tracker, name, dets, seq.info.length, features)
         report.results.append(result)
@@ -146,8 +149,8 @@ def bench_dataset(
         seq = ds.load(root, name, "train")
         if seq.gt is None and not seq.det_files():
             continue
-        loaded.append((seq, load_detections(seq, detections or default_detections(seq),
-                                            min_score)[0]))
+        source = detector_for(detections or default_detections(seq))
+        loaded.append((seq, load_detections(seq, source, min_score)[0]))
     out = []
     for motion in motions:
         tracker = make_tracker(motion, None, tracker_params)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..evaldata import SeqEval, conflict_frames
+from ..evaldata import SeqEval, conflict_frames, frame_offsets_of
 from ..similarity import EPS
 from ..sums import framewise_totals
 from .base import Metric, Raw
@@ -137,7 +137,3 @@ class CLEAR(Metric):
             "TP": int(tp),
         }
 
-
-def frame_offsets_of(frames: np.ndarray, length: int) -> np.ndarray:
-    """CSR offsets over 0-based frame index for sorted 0-based `frames`."""
-    return np.searchsorted(frames, np.arange(length + 1), side="left")

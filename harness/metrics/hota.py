@@ -12,11 +12,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..evaldata import SeqEval, conflict_frames
+from ..evaldata import SeqEval, conflict_frames, frame_offsets_of
 from ..similarity import EPS
 from ..sums import framewise_totals
 from .base import Metric, Raw, sequential_sum
-from .clear import frame_offsets_of
 
 ALPHAS = np.arange(0.05, 0.99, 0.05)
 
