@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test lint bench peers clean
+.PHONY: install demo test lint bench peers clean regress table1 table2 table3 table4 tables
 
 install: $(STAMP)
 
@@ -38,6 +38,19 @@ bench: install
 	  --data-root $(DATA) --json results/bench/mot17.json
 	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset traf \
 	  --data-root $(DATA) --json results/bench/traf.json
+
+# The paper's tables: results/tables/tableN.{md,csv,tex}, Markdown printed. The data root is
+# $ROADTRACK_DATA, else configs/paper.yaml's data_root (../data beside the clone).
+table1 table2 table3 table4: install
+	$(THREADS) $(VENV)/bin/harness table $(subst table,,$@) --config configs/paper.yaml --no-progress
+
+tables: table1 table2 table3 table4
+
+# CI's regression check: a small real config against the committed baseline. Refresh the
+# baseline (only when a change of numbers is intended) with REGRESS_FLAGS=--update.
+regress: install
+	$(THREADS) $(VENV)/bin/harness regress --baseline results/baselines/ci.json \
+	  --config configs/ci.yaml --no-progress $(REGRESS_FLAGS)
 
 # Peer trackers (roboflow `trackers` 2.6.1) on the same detections, in their own venv: it
 # hard-requires opencv-python, so it is never a dependency of ours. Then our scorer scores them.

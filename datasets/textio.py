@@ -25,6 +25,10 @@ class DataError(ValueError):
         where = f"{self.path}:{line}" if line is not None else self.path
         super().__init__(f"{where}: {message}")
 
+    def __reduce__(self) -> tuple:
+        """Rebuild from the parts, so the error crosses process and Dask worker boundaries."""
+        return (type(self), (self.path, self.reason, self.line))
+
 
 @dataclass(frozen=True)
 class Table:

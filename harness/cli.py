@@ -8,7 +8,8 @@ from __future__ import annotations
 import os
 import sys
 
-if len(sys.argv) > 1 and sys.argv[1] == "bench":  # timings run on one thread (conventions.md)
+# Timed commands run on one thread a process (conventions.md); workers inherit it.
+if len(sys.argv) > 1 and sys.argv[1] in ("bench", "run", "table", "regress"):
     for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
         os.environ.setdefault(_var, "1")
 
@@ -107,18 +108,23 @@ def _add_tracking_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_run(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="track a dataset with a motion model, write MOTChallenge "
-                       "outputs, score them, print the table with FPS")
-    p.add_argument("--motion", required=True, help="motion model: constvel, socialforce, "
-                   "rvo, simcai")
+    from .cli_runs import add_executor_options
+
+    p = sub.add_parser("run", help="run a config's experiments (or one dataset with --motion "
+                       "and --dataset) into results/runs/<id>/: outputs, metrics.csv, "
+                       "timings.csv, tables, plots; resumes what is complete")
+    p.add_argument("--motion", help="short form: motion model(s), e.g. simcai or "
+                   "constvel,simcai (instead of the config's experiments)")
     p.add_argument("--motion-param", type=_params, default={}, metavar="K=V,...",
                    help="motion model parameters (see the model's docstring)")
+    p.add_argument("--experiments", type=_csv_list, help="run only these of the config's "
+                   "experiments")
     p.add_argument("--split", default="train", choices=["train", "test"])
-    p.add_argument("--out", default="results/runs", help="where tracker outputs go "
-                   "(<out>/<BENCH>-<split>/roadtrack-<motion>/data/<SEQ>.txt)")
     p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
     p.add_argument("--seed", type=int, default=0, help="seed of simulated detections")
+    p.add_argument("--repeats", type=int, default=1, help="timed passes per unit (median FPS)")
     _add_tracking_options(p)
+    add_executor_options(p)
 
 
 def _add_compare(sub: argparse._SubParsersAction) -> None:
@@ -193,6 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_cache(sub)
     _add_bench(sub)
     _add_demo(sub)
+    from .cli_runs import add_run_commands
+
+    add_run_commands(sub)
     return parser
 
 
@@ -322,23 +331,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .report import format_table, write_json
+    from .cli_runs import cmd_run
 
-    report = _run_one(args, args.motion, args.motion_param, Path(args.out))
-    fps = report.fps()
-    for name, row in report.scores.sequences.items():
-        row["FPS"] = fps[name]
-    if report.scores.combined:
-        report.scores.combined["FPS"] = fps["combined"]
-    print(f"{report.motion} on {report.dataset}: {len(report.results)} sequences, "
-          f"detections: {report.detections}")
-    print(format_table(report.scores))
-    if report.outputs_dir:
-        print(f"outputs: {report.outputs_dir}")
-    if args.json:
-        write_json(report.scores, args.json, {"fps": fps, "detections": {
-            "caption": report.detections, "source": report.detection_params}})
-    return 0
+    return cmd_run(args)
 
 
 def _cmd_detect(args: argparse.Namespace) -> int:
@@ -468,10 +463,20 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _lazy(name: str):
+    def command(args: argparse.Namespace) -> int:
+        from . import cli_runs
+
+        return getattr(cli_runs, name)(args)
+
+    return command
+
+
 COMMANDS = {
     "datasets": _cmd_datasets, "score": _cmd_score, "run": _cmd_run, "compare": _cmd_compare,
     "detect": _cmd_detect, "cache": _cmd_cache, "bench": _cmd_bench,
-    "demo": _cmd_demo,
+    "demo": _cmd_demo, "table": _lazy("cmd_table"), "regress": _lazy("cmd_regress"),
+    "render": _lazy("cmd_render"),
 }
 
 

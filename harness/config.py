@@ -16,7 +16,7 @@ not set falls back to the built-in thresholds below, then to `TrackerConfig`'s d
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,9 @@ import yaml
 from roadtrack.datasets.registry import dataset_names
 from roadtrack.datasets.textio import DataError
 from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
-from roadtrack.trackers.tracker import TrackerConfig
+
+from .plan import Experiment, parse_experiments, parse_tables
+from .schema import ConfigError, expect, key_lines, line_of, no_unknown, tracker_section
 
 # Detector score scales differ, so do the thresholds: MOT15's public ACF scores run -1 to 85
 # (median 34); MOT17's FRCNN scores, MOT15's det_frcnn.txt and the simulated detections run
@@ -47,7 +49,6 @@ def builtin_tracker_defaults(dataset: str, detections: str | None) -> dict[str, 
 
 
 DATASET_KEYS = {"fps", "detections", "min_score", "tracker"}
-TRACKER_KEYS = {f.name for f in fields(TrackerConfig)}
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,9 @@ class Config:
     datasets: dict[str, DatasetOptions] = field(default_factory=dict)
     tracker: dict[str, Any] = field(default_factory=dict)
     motion: dict[str, dict[str, Any]] = field(default_factory=dict)
+    experiments: dict[str, Experiment] = field(default_factory=dict)
+    tables: dict[int, tuple[str, ...]] = field(default_factory=dict)
+    path: str | None = None  # the file it came from
 
     def options(self, dataset: str) -> DatasetOptions:
         return self.datasets.get(dataset.lower(), DatasetOptions())
@@ -85,94 +89,85 @@ class Config:
         return dict(self.motion.get(motion.lower(), {}))
 
 
-def _expect(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
-    if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
-        raise DataError(path, f"{key}: expected {what}, found {type(value).__name__} {value!r}")
-    return value
-
-
-def _unknown(path: Path, where: str, keys: set[str], known: set[str]) -> None:
-    extra = sorted(keys - known)
-    if extra:
-        raise DataError(path, f"unknown key {where}{extra[0]!r}; known: {', '.join(sorted(known))}")
-
-
-def _tracker_section(path: Path, where: str, value: Any) -> dict[str, Any]:
-    _expect(path, where, value, (dict,), "a mapping of tracker parameters")
-    _unknown(path, f"in {where}: ", set(value), TRACKER_KEYS)
-    try:
-        TrackerConfig(**value)
-    except (TypeError, ValueError) as exc:
-        raise DataError(path, f"{where}: {exc}") from None
-    return dict(value)
-
-
 def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
     where = f"datasets.{name}"
-    _expect(path, where, options, (dict,), "a mapping")
-    _unknown(path, f"in {where}: ", set(options), DATASET_KEYS)
+    expect(path, where, options, (dict,), "a mapping")
+    no_unknown(path, where, set(options), DATASET_KEYS)
     fps = options.get("fps")
     if fps is not None:
-        _expect(path, f"{where}.fps", fps, (int, float), "a number")
+        expect(path, f"{where}.fps", fps, (int, float), "a number")
         if fps <= 0:
-            raise DataError(path, f"{where}.fps: must be positive, found {fps}")
+            raise ConfigError(path, f"{where}.fps: must be positive, found {fps}", f"{where}.fps")
     min_score = options.get("min_score")
     if min_score is not None:
-        _expect(path, f"{where}.min_score", min_score, (int, float), "a number")
+        expect(path, f"{where}.min_score", min_score, (int, float), "a number")
     detections = options.get("detections")
     if detections is not None:
-        _expect(path, f"{where}.detections", detections, (str,), "public[:FILE] or gt-noise")
-    tracker = _tracker_section(path, f"{where}.tracker", options.get("tracker") or {})
+        expect(path, f"{where}.detections", detections, (str,), "public[:FILE] or gt-noise")
+    tracker = tracker_section(path, f"{where}.tracker", options.get("tracker") or {})
     return DatasetOptions(
         None if fps is None else float(fps), detections,
         None if min_score is None else float(min_score), tracker,
     )
 
 
+TOP_KEYS = {"data_root", "cache_dir", "datasets", "tracker", "motion", "experiments", "tables"}
+
+
 def load_config(path: str | Path | None) -> Config:
-    """Read and validate a config file; None gives the defaults."""
+    """Read and validate a config file; None gives the defaults. Errors name the key's line."""
     if path is None:
         return Config()
     path = Path(path)
     if not path.is_file():
         raise DataError(path, "config file not found")
+    text = path.read_text(encoding="utf-8")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = None if line is None else line + 1
         raise DataError(path, f"not valid YAML: {exc}", where) from None
-    _expect(path, "top level", data, (dict,), "a mapping")
-    _unknown(path, "", set(data), {"data_root", "cache_dir", "datasets", "tracker", "motion"})
+    try:
+        return _parse(path, data)
+    except ConfigError as exc:
+        raise DataError(path, exc.reason, line_of(key_lines(text), exc.key)) from None
+
+
+def _parse(path: Path, data: Any) -> Config:
+    expect(path, "top level", data, (dict,), "a mapping")
+    no_unknown(path, "", set(data), TOP_KEYS)
     root = data.get("data_root")
     if root is not None:
-        _expect(path, "data_root", root, (str,), "a folder path")
+        expect(path, "data_root", root, (str,), "a folder path")
     cache_dir = data.get("cache_dir")
     if cache_dir is not None:
-        _expect(path, "cache_dir", cache_dir, (str,), "a folder path")
+        expect(path, "cache_dir", cache_dir, (str,), "a folder path")
         if not Path(cache_dir).is_absolute():
             cache_dir = str((path.parent / cache_dir).resolve())
     datasets: dict[str, DatasetOptions] = {}
-    sections = _expect(path, "datasets", data.get("datasets") or {}, (dict,),
+    sections = expect(path, "datasets", data.get("datasets") or {}, (dict,),
                        "a mapping of dataset name to options")
     for name, options in sections.items():
         if str(name).lower() not in dataset_names():
-            raise DataError(path, f"datasets: unknown dataset {name!r}; known: "
-                                  f"{', '.join(dataset_names())}")
+            raise ConfigError(path, f"datasets: unknown dataset {name!r}; known: "
+                                    f"{', '.join(dataset_names())}", f"datasets.{name}")
         datasets[str(name).lower()] = _dataset_section(path, str(name), options)
-    tracker = _tracker_section(path, "tracker", data.get("tracker") or {})
+    tracker = tracker_section(path, "tracker", data.get("tracker") or {})
     motion: dict[str, dict[str, Any]] = {}
-    for model, params in (_expect(path, "motion", data.get("motion") or {}, (dict,),
+    for model, params in (expect(path, "motion", data.get("motion") or {}, (dict,),
                                   "a mapping of motion model to parameters")).items():
         if str(model).lower() not in MOTION_MODELS:
-            raise DataError(path, f"motion: unknown model {model!r}; known: "
-                                  f"{', '.join(sorted(MOTION_MODELS))}")
-        _expect(path, f"motion.{model}", params, (dict,), "a mapping of parameters")
+            raise ConfigError(path, f"motion: unknown model {model!r}; known: "
+                                    f"{', '.join(sorted(MOTION_MODELS))}", f"motion.{model}")
+        expect(path, f"motion.{model}", params, (dict,), "a mapping of parameters")
         try:
             get_motion_model(str(model), **params)
         except (TypeError, ValueError) as exc:
-            raise DataError(path, f"motion.{model}: {exc}") from None
+            raise ConfigError(path, f"motion.{model}: {exc}", f"motion.{model}") from None
         motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file
-    return Config(root, cache_dir, datasets, tracker, motion)
+    experiments = parse_experiments(path, data.get("experiments"))
+    tables = parse_tables(path, data.get("tables"), experiments)
+    return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path))

@@ -37,10 +37,15 @@ def write_submission(
 ) -> Path:
     """Write the outputs and zip them (flat `<SEQ>.txt` entries) for the benchmark server."""
     folder = write_outputs(outputs, results_root, benchmark, split, tracker)
-    archive = folder.parent / f"{tracker}-{benchmark.upper()}-{split}.zip"
+    return zip_submission(folder, list(outputs), tracker, f"{benchmark.upper()}-{split}")
+
+
+def zip_submission(folder: Path, names: list[str], tracker: str, bench_split: str) -> Path:
+    """Zip `<SEQ>.txt` files of `folder` flat, beside it, as the benchmark server takes them."""
+    archive = folder.parent / f"{tracker}-{bench_split}.zip"
     tmp = archive.with_name(f".{archive.name}.{os.getpid()}.tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for name in sorted(outputs):
+        for name in sorted(names):
             zf.write(folder / f"{name}.txt", arcname=f"{name}.txt")
     tmp.replace(archive)
     return archive

@@ -51,20 +51,31 @@ def test_config_supplies_data_root_and_fps(shared_data: Path, tmp_path: Path, ca
     assert report["fps"] == 12.0
 
 
-@pytest.mark.parametrize("text, message", [
-    ("data_rot: x\n", "unknown key 'data_rot'"),
-    ("datasets:\n  traf:\n    fsp: 3\n", "unknown key in datasets.traf: 'fsp'"),
-    ("datasets:\n  nope: {}\n", "unknown dataset 'nope'"),
-    ("datasets:\n  traf:\n    fps: fast\n", "datasets.traf.fps: expected a number"),
-    ("data_root: [1, 2]\n", "data_root: expected a folder path"),
-    ("data_root: x\n  bad: [\n", "not valid YAML"),
+@pytest.mark.parametrize("text, message, line", [
+    ("data_rot: x\n", "unknown key 'data_rot'", 1),
+    ("datasets:\n  traf:\n    fsp: 3\n", "unknown key 'fsp' in datasets.traf", 3),
+    ("datasets:\n  nope: {}\n", "unknown dataset 'nope'", 2),
+    ("datasets:\n  traf:\n    fps: fast\n", "datasets.traf.fps: expected a number", 3),
+    ("data_root: [1, 2]\n", "data_root: expected a folder path", 1),
+    ("data_root: x\n  bad: [\n", "not valid YAML", 2),
+    ("experiments:\n  a:\n    dataset: traf\n    motion: [constvel, simcia]\n",
+     "unknown motion model 'simcia'", 4),
+    ("experiments:\n  a:\n    dataset: traf\n    params: {simcai: {phi: [30, -1]}}\n",
+     "experiments.a.params.simcai", 4),
+    ("experiments:\n  a:\n    dataset: traf\n    tracker:\n      max_age: [3]\n"
+     "      n_int: 1\n", "unknown key 'n_int' in experiments.a.tracker", 6),
+    ("experiments:\n  a: {dataset: traf}\ntables:\n  1: {experiments: [b]}\n",
+     "no experiment 'b'", 4),
+    ("experiments:\n  a: {dataset: traf, repeats: 0}\n", "repeats: must be at least 1", 2),
 ])
-def test_config_errors_name_the_file_and_key(tmp_path: Path, text: str, message: str) -> None:
+def test_config_errors_name_the_file_key_and_line(tmp_path: Path, text: str, message: str,
+                                                  line: int) -> None:
     config = tmp_path / "bad.yaml"
     config.write_text(text)
     with pytest.raises(DataError) as exc:
         load_config(config)
-    assert str(config) in str(exc.value) and message in str(exc.value)
+    assert message in str(exc.value)
+    assert str(exc.value).startswith(f"{config}:{line}: ")
 
 
 def test_shipped_config_is_valid() -> None:

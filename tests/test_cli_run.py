@@ -14,7 +14,7 @@ def test_run_writes_outputs_scores_and_fps(shared_data: Path, tmp_path: Path, ca
     rc = main(["run", "--motion", "constvel", "--dataset", "mot15", "--data-root",
                str(shared_data), "--sequences", "TUD-Campus,KITTI-17", "--detections",
                "public:det_frcnn.txt", "--min-score", "0.5", "--out", str(tmp_path / "runs"),
-               "--json", str(out_json)])
+               "--json", str(out_json), "--executor", "serial"])
     assert rc == 0
     table = capsys.readouterr().out
     assert "FPS" in table and "TUD-Campus" in table
@@ -24,7 +24,9 @@ def test_run_writes_outputs_scores_and_fps(shared_data: Path, tmp_path: Path, ca
     assert all(v > 0 for v in data["fps"].values())
     campus = data["sequences"]["TUD-Campus"]
     assert 0 < campus["MOTA"] <= 100 and campus["GT_Dets"] == 359
-    written = tmp_path / "runs/MOT15-train/roadtrack-constvel/data/TUD-Campus.txt"
+    run = Path(data["run"])
+    assert run.parent == tmp_path / "runs"
+    written = run / "outputs/mot15/constvel/MOT15-train/roadtrack/data/TUD-Campus.txt"
     assert len(read_results(written, length=71)) == campus["GT_Dets"] - campus["FN"] + campus["FP"]
 
 
@@ -34,10 +36,11 @@ def test_run_traf_with_simulated_detections_is_deterministic(shared_data: Path,
     for k in range(2):
         out = tmp_path / f"r{k}.json"
         assert main(["run", "--motion", "constvel", "--dataset", "traf", "--data-root",
-                     str(shared_data), "--sequences", "TRAF53_5", "--out", str(tmp_path / "o"),
-                     "--json", str(out)]) == 0
+                     str(shared_data), "--sequences", "TRAF53_5", "--out", str(tmp_path / f"o{k}"),
+                     "--json", str(out), "--executor", "serial"]) == 0
         data = json.loads(out.read_text())
         data.pop("fps")
+        data.pop("run")
         for row in [*data["sequences"].values(), data["combined"]]:
             row.pop("FPS")
         results.append(data)

@@ -72,6 +72,12 @@ class PublicDetections(Detector):
         self.min_score = None if min_score is None else float(min_score)
         self.nms_iou = check_iou("nms_iou", nms_iou)
 
+    def describe(self) -> str:
+        """How tables name these detections: 'public det_frcnn.txt'."""
+        extra = [f"min score {self.min_score:g}"] if self.min_score is not None else []
+        extra += [f"NMS IoU {self.nms_iou:g}"] if self.nms_iou is not None else []
+        return f"public {self.file}" + (f" ({', '.join(extra)})" if extra else "")
+
     def _path(self, seq: Sequence):
         if seq.folder is None:
             raise DataError(seq.path, f"{seq.name} is a raw gt file: it has no det/ folder")

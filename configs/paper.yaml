@@ -1,0 +1,43 @@
+# The paper's four tables (RoadTrack, Chandra et al. 2019): `make table1` ... `make table4`,
+# or `harness run --config configs/paper.yaml` for all of them at once. Schema:
+# docs/experiments.md. The data root: $ROADTRACK_DATA or --data-root win over this one.
+data_root: ../data
+cache_dir: ../results/cache
+datasets:
+  traf: {fps: 30}   # the TRAF files carry no frame rate; the paper's videos run at 30 fps
+experiments:
+  # Tables I and IV: TRAF has no detections of its own; the paper ran Mask R-CNN, the harness
+  # simulates its errors from the gt (gt-noise maskrcnn-like), the same for every model.
+  traf:
+    dataset: traf
+    label: TRAF gt
+    detections: gt-noise:maskrcnn-like
+    motion: [constvel, socialforce, rvo, simcai]
+  # Table II: KITTI-16 is a MOT15 test sequence (no public gt): tracked and written as a
+  # submission when it is under the data root; the train KITTI sequences are scored as a proxy.
+  kitti:
+    dataset: mot15
+    label: KITTI (MOT15 train)
+    sequences: [KITTI-13, KITTI-17]
+    motion: [constvel, socialforce, rvo, simcai]
+  kitti16:
+    dataset: mot15
+    label: KITTI-16 (MOT15 test)
+    split: test
+    sequences: [KITTI-16]
+    missing: skip
+    motion: simcai
+  # Table III: the train sequences with public gt (the paper's numbers are the test sets').
+  mot15:
+    dataset: mot15
+    label: 2D MOT15 (train)
+    motion: [constvel, socialforce, rvo, simcai]
+  mot16:
+    dataset: mot17   # MOT16's videos with refined gt; use `dataset: mot16` if you have MOT16
+    label: "MOT16 (proxy: MOT17 train, FRCNN dets)"
+    motion: [constvel, socialforce, rvo, simcai]
+tables:
+  1: {experiments: [traf]}
+  2: {experiments: [kitti, kitti16]}
+  3: {experiments: [mot15, mot16]}
+  4: {experiments: [traf]}

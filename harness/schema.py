@@ -1,0 +1,87 @@
+"""Validation helpers every config section shares: each error names the file, key and line."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from roadtrack.datasets.textio import DataError
+from roadtrack.trackers.tracker import TrackerConfig
+
+TRACKER_KEYS = {f.name for f in fields(TrackerConfig)}
+
+
+class ConfigError(DataError):
+    """A bad value under a dotted `key`; `load_config` adds the key's line in the file."""
+
+    def __init__(self, path: str | Path, message: str, key: str = "") -> None:
+        super().__init__(path, message)
+        self.key = key
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (self.path, self.reason, self.key))
+
+
+def key_lines(text: str) -> dict[str, int]:
+    """Dotted key -> 1-based line of that key in a YAML text (`a.b`, `a.list.0`)."""
+    lines: dict[str, int] = {}
+
+    def walk(node: yaml.Node, prefix: str) -> None:
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                key = f"{prefix}{k.value}"
+                lines.setdefault(key, k.start_mark.line + 1)
+                walk(v, key + ".")
+        elif isinstance(node, yaml.SequenceNode):
+            for i, v in enumerate(node.value):
+                lines.setdefault(f"{prefix}{i}", v.start_mark.line + 1)
+                walk(v, f"{prefix}{i}.")
+
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError:
+        return lines
+    if root is not None:
+        walk(root, "")
+    return lines
+
+
+def line_of(lines: dict[str, int], key: str) -> int | None:
+    """The line of `key`, else of its nearest enclosing key that has one."""
+    while key:
+        if key in lines:
+            return lines[key]
+        key = key.rpartition(".")[0]
+    return None
+
+
+def expect(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
+    """`value` if it is one of `types` (a bool is never a number), else a ConfigError."""
+    if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
+        raise ConfigError(path, f"{key}: expected {what}, found {type(value).__name__} {value!r}",
+                          key)
+    return value
+
+
+def no_unknown(path: Path, section: str, keys: set, known: set[str]) -> None:
+    """Unknown keys are errors, never ignored: a typo would silently run the defaults."""
+    extra = sorted(str(k) for k in keys - known)
+    if extra:
+        where = f" in {section}" if section else ""
+        raise ConfigError(path, f"unknown key {extra[0]!r}{where}; known: "
+                                f"{', '.join(sorted(known))}",
+                          f"{section}.{extra[0]}" if section else extra[0])
+
+
+def tracker_section(path: Path, where: str, value: Any) -> dict[str, Any]:
+    """TrackerConfig fields, checked by building one."""
+    expect(path, where, value, (dict,), "a mapping of tracker parameters")
+    no_unknown(path, where, set(value), TRACKER_KEYS)
+    try:
+        TrackerConfig(**value)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(path, f"{where}: {exc}", where) from None
+    return dict(value)
