@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml Makefile
 	touch $(STAMP)
 
 demo: install
-	$(VENV)/bin/harness demo --out results/demo
+	$(THREADS) $(VENV)/bin/harness demo --no-progress
 
 test: install
 	$(THREADS) $(PY) -m pytest -q

@@ -23,6 +23,7 @@ class Dataset:
     """A dataset on disk under a data root. Subclasses set `name` (lower case) to register."""
 
     name: ClassVar[str] = ""
+    needs_data_root: ClassVar[bool] = True  # False: generated, runs without any data root
     _registry: ClassVar[dict[str, type[Dataset]]] = {}
 
     def __init_subclass__(cls, **kwargs: object) -> None:
@@ -202,3 +203,6 @@ def resolve_data_root(
             "(precedence in that order, then ./data)",
         )
     return path
+
+
+from .synth import dataset as _synth  # noqa: E402,F401  registers "synth"

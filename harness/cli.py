@@ -87,6 +87,8 @@ def _params(text: str) -> dict:
 def _add_tracking_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dataset", help="dataset name (harness datasets list)")
     p.add_argument("--sequences", type=_csv_list, help="comma-separated subset of sequences")
+    p.add_argument("--preset", help="synth only: the scene preset (sparse-10 ... extreme-3000; "
+                   "harness datasets verify synth lists them), the same as --sequences NAME")
     p.add_argument("--detections", help="NAME[:ARG]: public[:FILE] (the sequence's det/FILE, "
                    "default det.txt), gt-noise[:PRESET] (simulated from gt: maskrcnn-like, "
                    "clean, noisy), hog, maskrcnn; default: public if the sequence has det/, "
@@ -168,6 +170,14 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                        "or the scorer (single thread)")
     p.add_argument("--scorer", action="store_true",
                    help="time our scorer against TrackEval 1.3.0 on the Lif_T MOT17 outputs")
+    p.add_argument("--scaling", action="store_true", help="tracker cost against agents per "
+                   "frame on synthetic scenes, per motion model and stage, with the growth "
+                   "exponent (no data root needed)")
+    p.add_argument("--agents", type=_csv_list, help="with --scaling: agents a frame "
+                   "(default 10,30,100,300,1000,3000)")
+    p.add_argument("--frames", type=int, default=100, help="with --scaling: frames a scene")
+    p.add_argument("--plot", help="with --scaling: where the plot goes (default: beside "
+                   "--json, else results/bench/scaling.png)")
     p.add_argument("--motion", type=_csv_list, help="motion models to time, e.g. "
                    "constvel,simcai (with --dataset)")
     p.add_argument("--detector", help="time a detection source on the dataset's frames "
@@ -180,8 +190,11 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="generate a small benchmark, score it (no download needed)")
-    p.add_argument("--out", default="results/demo", help="where gt, outputs and scores go")
+    from .cli_runs import add_executor_options
+
+    sub.add_parser("demo", help="the embedded default: the four motion models on a generated "
+                   "dense traffic scene (no download needed); table with FPS, plots")
+    add_executor_options(sub.choices["demo"])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -272,7 +285,12 @@ def _data_root(args: argparse.Namespace):
     from .config import load_config
 
     config = load_config(args.config)
-    return registry.resolve_data_root(args.data_root, config.data_root), config
+    from .cli_runs import apply_preset
+
+    apply_preset(args)
+    dataset = getattr(args, "dataset", None)
+    needs = dataset is None or registry.get_dataset(dataset).needs_data_root
+    return registry.resolve_data_root(args.data_root, config.data_root, must_exist=needs), config
 
 
 def _stage_cache(args: argparse.Namespace):
@@ -387,10 +405,13 @@ def _cmd_cache(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.scaling:
+        return _bench_scaling(args)
     chosen = [bool(args.scorer), bool(args.motion), bool(args.detector or args.embedder)]
     if sum(chosen) != 1:
-        raise ValueError("say what to benchmark (one of): --scorer; --motion M[,M...] "
-                         "--dataset D; --detector NAME and/or --embedder NAME --dataset D")
+        raise ValueError("say what to benchmark (one of): --scorer; --scaling; --motion "
+                         "M[,M...] --dataset D; --detector NAME and/or --embedder NAME "
+                         "--dataset D")
     root, config = _data_root(args)
     if args.detector or args.embedder:
         from roadtrack.datasets.registry import get_dataset
@@ -452,15 +473,39 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
-    from .demo import run_demo
+def _bench_scaling(args: argparse.Namespace) -> int:
+    import json
 
-    out = Path(args.out)
-    print(run_demo(out))
-    print(f"gt, tracker outputs and scores (JSON, CSV) written under {out}/")
-    print(f"score them again with: harness score --benchmark MOT15 --gt-root {out}/gt "
-          f"--tracker-dir {out}/tracker")
+    from roadtrack.datasets.atomic import write_text_atomic
+
+    from .bench_scaling import DEFAULT_AGENTS, DEFAULT_MOTIONS, format_scaling, scaling_bench
+    from .fingerprint import fingerprint
+    from .plots import plot_scaling
+
+    try:
+        agents = [int(a) for a in args.agents] if args.agents else list(DEFAULT_AGENTS)
+    except ValueError:
+        raise ValueError(f"--agents: whole numbers, found {','.join(args.agents)}") from None
+    if any(a < 1 for a in agents) or args.frames < 2:
+        raise ValueError("--agents must be positive and --frames at least 2")
+    result = scaling_bench(args.motion or list(DEFAULT_MOTIONS), agents, frames=args.frames,
+                           repeats=args.repeats or 3, tracker_params=args.tracker_param)
+    result["fingerprint"] = fingerprint()
+    print(format_scaling(result))
+    plot = Path(args.plot) if args.plot else (
+        Path(args.json).with_suffix(".png") if args.json else Path("results/bench/scaling.png"))
+    plot_scaling([{**r, "exponent": result["exponent"][r["motion"]]} for r in result["results"]],
+                 plot)
+    print(f"plot: {plot}")
+    if args.json:
+        write_text_atomic(args.json, json.dumps(result, indent=2) + "\n")
     return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .cli_runs import cmd_demo
+
+    return cmd_demo(args)
 
 
 def _lazy(name: str):

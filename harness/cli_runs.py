@@ -19,6 +19,7 @@ from .runs import COMBINED, Run, RunOptions, execute_run
 from .schema import ConfigError
 
 DEFAULT_RUNS = Path("results/runs")
+DEMO_CONFIG = Path(__file__).with_name("demo.yaml")  # installed with the package
 DEFAULT_TABLES = Path("results/tables")
 SHOWN = ("MOTA", "MOTA_noFP", "IDF1", "HOTA", "MT", "ML", "FP", "FN", "IDSW", "MOTP", "FPS")
 
@@ -46,15 +47,31 @@ def _roots(args: argparse.Namespace, config: Config) -> tuple[Path, Path | None]
 
     from .detection.cache import resolve_cache_dir
 
-    root = registry.resolve_data_root(getattr(args, "data_root", None), config.data_root)
+    needs = any(registry.get_dataset(e.dataset).needs_data_root
+                for e in config.experiments.values())  # synth alone runs on a fresh clone
+    root = registry.resolve_data_root(getattr(args, "data_root", None), config.data_root,
+                                      must_exist=needs)
     cache = None if getattr(args, "no_cache", False) else resolve_cache_dir(
         getattr(args, "cache_dir", None), config.cache_dir)
     return root, cache
 
 
+def apply_preset(args: argparse.Namespace) -> None:
+    """`--preset NAME` is the synth dataset's way of saying `--sequences NAME`."""
+    preset = getattr(args, "preset", None)
+    if preset is None:
+        return
+    if (getattr(args, "dataset", None) or "").lower() != "synth":
+        raise ValueError("--preset is for --dataset synth")
+    if getattr(args, "sequences", None):
+        raise ValueError("give --preset or --sequences, not both")
+    args.sequences = [preset]
+
+
 def short_form_config(args: argparse.Namespace, config: Config) -> Config:
     """`harness run --motion M[,M] --dataset D ...` as a config of one experiment, checked
     exactly as a config file's experiment is."""
+    apply_preset(args)
     motions = [m.strip() for m in args.motion.split(",") if m.strip()]
     dataset = args.dataset.lower()
     section = {
@@ -278,4 +295,18 @@ def cmd_render(args: argparse.Namespace) -> int:
     written = render_tracks(images, outputs, out, mp4=args.mp4, fps=seq.info.fps or 10.0,
                             gt=seq.gt if args.gt else None)
     print(f"{len(written)} file(s) written: {out}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """`make demo`: the packaged demo config, run like any other (resumable, same folder)."""
+    from .runreport import finish
+
+    config = load_config(DEMO_CONFIG)
+    root, cache = _roots(args, config)
+    run = execute_run(config, root, Path(args.out), cache, run_options(args))
+    finish(run, config)
+    print_run(run)
+    for plot in sorted((run.folder / "plots").glob("*.png")):
+        print(f"plot: {plot}")
     return 0

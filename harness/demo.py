@@ -1,22 +1,17 @@
-"""`harness demo`: score a generated benchmark, so a fresh clone runs without any download.
+"""A tie-heavy generated benchmark for the scorer tests (not traffic: see datasets/synth).
 
 The generator makes a crowded scene on an integer pixel grid and an imperfect tracker output
-for it. It is also what the scorer tests feed TrackEval: integer boxes and exact duplicates
-make assignment ties, the hardest case for matching TrackEval exactly.
+for it, which the scorer tests feed TrackEval: integer boxes and exact duplicates make
+assignment ties, the hardest case for matching TrackEval exactly.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
-from roadtrack.datasets.motfiles import write_results
-from roadtrack.datasets.rules import rules_for
 
-from .report import format_table, write_csv, write_json
-from .scoring import SequenceInput, score
+from .scoring import SequenceInput
 
 
 def synthetic_sequence(
@@ -71,28 +66,3 @@ def synthetic_sequence(
         conf=np.ones(len(trk)),
     )
     return SequenceInput(name, gt_boxes, trk_boxes, length)
-
-
-def _write_gt(path: Path, gt: Boxes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rows = np.column_stack([gt.frame, gt.id, gt.xywh, gt.conf, -np.ones((len(gt), 3))])
-    np.savetxt(path, rows, fmt=["%d", "%d", "%g", "%g", "%g", "%g", "%g", "%d", "%d", "%d"],
-               delimiter=",")
-
-
-def run_demo(out: Path, sequences: int = 4) -> str:
-    """Write gt (MOTChallenge layout) and tracker outputs under `out`; score; return the table."""
-    inputs = [synthetic_sequence(seed, length=150, n_tracks=40, name=f"SYNTH-{seed:02d}")
-              for seed in range(sequences)]
-    for seq in inputs:
-        folder = out / "gt" / seq.name
-        _write_gt(folder / "gt" / "gt.txt", seq.gt)
-        (folder / "seqinfo.ini").write_text(
-            f"[Sequence]\nname={seq.name}\nimDir=img1\nframeRate=30\nseqLength={seq.length}\n"
-            "imWidth=640\nimHeight=480\nimExt=.jpg\n"
-        )
-        write_results(out / "tracker" / f"{seq.name}.txt", seq.tracker)
-    scores = score(inputs, rules_for("MOT15"))
-    write_json(scores, out / "scores.json")
-    write_csv(scores, out / "scores.csv")
-    return format_table(scores)

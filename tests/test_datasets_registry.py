@@ -39,7 +39,7 @@ def test_public_api() -> None:
 
 
 def test_registry_names_case_insensitive() -> None:
-    assert dataset_names() == ["mot15", "mot16", "mot17", "mot20", "traf"]
+    assert dataset_names() == ["mot15", "mot16", "mot17", "mot20", "synth", "traf"]
     assert get_dataset("MOT17").name == "mot17" and get_dataset("Traf").name == "traf"
     assert sorted(DATASETS) == dataset_names() and DATASETS["mot20"].benchmark == "MOT20"
     for name in dataset_names():
@@ -95,7 +95,10 @@ def test_missing_data_root_says_where_and_how(
 
 
 def test_available_on_empty_root(tmp_path: Path) -> None:
-    assert not any(get_dataset(n).available(tmp_path) for n in dataset_names())
+    """Only the generated dataset is there without any data, and only it says so."""
+    available = {n for n in dataset_names() if get_dataset(n).available(tmp_path)}
+    assert available == {"synth"}
+    assert [n for n in dataset_names() if not get_dataset(n).needs_data_root] == ["synth"]
 
 
 def test_traf_without_test_split(tmp_path: Path) -> None:
@@ -105,7 +108,7 @@ def test_traf_without_test_split(tmp_path: Path) -> None:
 
 def test_registry_on_real_data(shared_data: Path) -> None:
     available = {n for n in dataset_names() if get_dataset(n).available(shared_data)}
-    assert available == {"mot15", "mot17", "traf"}
+    assert available == {"mot15", "mot17", "traf", "synth"}
     mot15 = get_dataset("mot15")
     assert "TUD-Campus" in mot15.sequences(shared_data)
     seq = mot15.load(shared_data, "TUD-Campus")

@@ -24,7 +24,8 @@ detected nor occluders) are used. Per frame:
   times (1 - occlusion_score * occlusion); false positives: Beta(fp_score_a, fp_score_b)
   (default Beta(1.5, 4), mean 0.27). Detections are listed by frame, then by descending score.
 - **Classes.** MOT17's 9-column gt: MOT class 1 (pedestrian) -> COCO 1 (person); every other
-  class, and gt without classes (TRAF, MOT15), -> -1.
+  class, and gt without classes (TRAF, MOT15), -> -1. Synthetic scenes (benchmark SYNTH) carry
+  agent types, mapped to the COCO classes of those agents (`SYNTH_TO_COCO`).
 
 Presets (`PRESETS`; `preset=` picks one, any parameter given explicitly overrides it):
 - `maskrcnn-like`: base_miss 0.05, occlusion_miss 0.6, small_miss 0.2 below 20 px, jitter 0.04,
@@ -83,6 +84,11 @@ PRESETS: dict[str, dict[str, float]] = {
 PARAMS = tuple(PRESETS["maskrcnn-like"])
 PROBABILITIES = ("base_miss", "occlusion_miss", "small_miss", "occlusion_score")
 MOT_TO_COCO = {1: 1}  # MOT17 pedestrian -> COCO person; everything else -1
+# Synthetic scenes (datasets/synth) label gt with agent types: pedestrian, bicycle,
+# two-wheeler, car, bus/truck -> COCO person, bicycle, motorcycle, car, bus; the three-wheeler
+# (auto-rickshaw) has no COCO class, as a COCO-trained detector would not name it either.
+SYNTH_TO_COCO = {1: 1, 2: 2, 3: 4, 5: 3, 6: 6}
+CLASS_MAPS = {"SYNTH": SYNTH_TO_COCO}  # by benchmark; others: MOT_TO_COCO
 
 
 def occlusion(xywh: np.ndarray) -> np.ndarray:
@@ -98,10 +104,11 @@ def occlusion(xywh: np.ndarray) -> np.ndarray:
     return np.minimum(1.0, covered / area)
 
 
-def map_classes(cls: np.ndarray) -> np.ndarray:
+def map_classes(cls: np.ndarray, mapping: dict[int, int] | None = None) -> np.ndarray:
+    """gt classes -> the COCO ids a detector would give (MOT's by default), else -1."""
     out = np.full(len(cls), -1, np.int64)
-    for mot, coco in MOT_TO_COCO.items():
-        out[cls == mot] = coco
+    for gt_class, coco in (MOT_TO_COCO if mapping is None else mapping).items():
+        out[cls == gt_class] = coco
     return out
 
 
@@ -157,7 +164,8 @@ class GTNoise(Detector):
             raise ValueError(f"{seq.name}: {self.name} needs ground truth, and it has none")
         digest = hashlib.sha256()
         info = seq.info
-        digest.update(f"{seq.name}\0{info.length}\0{info.width}\0{info.height}\0".encode())
+        digest.update(f"{seq.benchmark}\0{seq.name}\0{info.length}\0{info.width}\0"
+                      f"{info.height}\0".encode())
         gt = seq.gt
         for array in (gt.frame, gt.id, gt.xywh, gt.conf, gt.cls):
             array = np.ascontiguousarray(array)
@@ -169,10 +177,11 @@ class GTNoise(Detector):
         if seq.gt is None:
             raise ValueError(f"{seq.name}: {self.name} needs ground truth, and it has none")
         length = max(int(seq.info.length or 0), int(seq.gt.frame.max(initial=0)))
-        return self.simulate(seq.gt, seq.name, length, seq.info.width, seq.info.height)
+        return self.simulate(seq.gt, seq.name, length, seq.info.width, seq.info.height,
+                             CLASS_MAPS.get(seq.benchmark.upper()))
 
     def simulate(self, gt: Boxes, name: str, length: int, width: int = 0,
-                 height: int = 0) -> Boxes:
+                 height: int = 0, classes: dict[int, int] | None = None) -> Boxes:
         """Detections for gt boxes of frames 1..length in a width x height frame (0: unknown)."""
         streams = np.random.SeedSequence([self.seed, zlib.crc32(name.encode())]).spawn(4)
         miss_rng, jitter_rng, score_rng, fp_rng = (np.random.default_rng(s) for s in streams)
@@ -197,7 +206,7 @@ class GTNoise(Detector):
                      * (1.0 - self.occlusion_score * occ[kept]))
 
         fp_frames, fp_xywh, fp_cls = self._false_positives(fp_rng, gt, offsets, length,
-                                                           width, height)
+                                                           width, height, classes)
         fp_scores = score_rng.beta(self.fp_score_a, self.fp_score_b, len(fp_frames))
 
         frames = np.concatenate([gt.frame[kept], fp_frames]).astype(np.int64)
@@ -206,11 +215,12 @@ class GTNoise(Detector):
         return Boxes(
             frame=frames[order], id=np.full(len(frames), -1, np.int64),
             xywh=np.vstack([tp, fp_xywh])[order], conf=scores[order],
-            cls=np.concatenate([map_classes(gt.cls[kept]), fp_cls])[order],
+            cls=np.concatenate([map_classes(gt.cls[kept], classes), fp_cls])[order],
         )
 
     def _false_positives(self, rng: np.random.Generator, gt: Boxes, offsets: np.ndarray,
-                         length: int, width: int, height: int
+                         length: int, width: int, height: int,
+                         classes: dict[int, int] | None = None
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         counts = rng.poisson(self.fp_per_frame, length) if length else np.zeros(0, np.int64)
         frames = np.repeat(np.arange(1, length + 1), counts).astype(np.int64)
@@ -238,7 +248,7 @@ class GTNoise(Detector):
             source = np.minimum(source, n - 1)
             anchor = np.minimum(first + (pick[:, 1] * count).astype(np.int64), n - 1)
             wh = gt.xywh[source, 2:4].astype(np.float64)
-            cls = map_classes(gt.cls[source])
+            cls = map_classes(gt.cls[source], classes)
             anchor_wh = gt.xywh[anchor, 2:4]
             shift = np.column_stack([np.cos(angle), np.sin(angle)]) * distance[:, None] * anchor_wh
             near = gt.xywh[anchor, :2] + anchor_wh / 2 + shift

@@ -1,0 +1,64 @@
+"""The registered dataset `synth`: the presets, generated in memory, no data root needed.
+
+A fresh clone has no (licensed) data, yet the main job must run: `synth` is always available.
+`load` generates the preset (cached per process), unless `<root>/SYNTH/<split>/<name>/` holds an
+export, which is then read like any MOTChallenge sequence (so rendered frames are found).
+Names may carry a seed: `dense-100-seed3`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from .. import mot
+from ..registry import Dataset
+from ..sequence import Sequence, check_split
+from ..textio import DataError
+from .generate import BENCHMARK, RULES, cached_scene, parse_name
+from .presets import PRESET_NAMES, PRESETS
+
+
+class Synth(Dataset):
+    name = "synth"
+    needs_data_root = False  # generated: a fresh clone without any data root runs it
+
+    def describe(self) -> str:
+        return (f"{BENCHMARK}: generated dense heterogeneous traffic with exact gt, presets "
+                f"{', '.join(PRESET_NAMES)} (in memory; <root>/{BENCHMARK}/<split>/<SEQ>/ "
+                "once exported)")
+
+    def _exported(self, root: str | Path, split: str) -> list[str]:
+        folder = mot.split_dir(root, BENCHMARK, split)
+        if not folder.is_dir():
+            return []
+        return mot.list_sequences(root, BENCHMARK, split)
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        """The presets (train split), then any other sequence exported under the root."""
+        names = list(PRESET_NAMES) if check_split(split) == "train" else []
+        return names + [n for n in self._exported(root, split) if n not in names]
+
+    def load(self, root: str | Path, name: str, split: str = "train",
+             fps: float | None = None) -> Sequence:
+        check_split(split)
+        folder = mot.split_dir(root, BENCHMARK, split) / name
+        if folder.is_dir():
+            # TRAF's rules are SYNTH's (every class scored, conf 0 ignored); mot knows TRAF.
+            seq = mot.load_sequence(folder, "TRAF", split, fps=fps)
+            return replace(seq, benchmark=BENCHMARK, rules=RULES)
+        base, seed = parse_name(name)
+        if split != "train" or base not in PRESETS:
+            known = ", ".join(self.sequences(root, split)) or "none"
+            raise DataError(folder, f"no such synth sequence; {split} has: {known}")
+        if fps is not None and float(fps) == PRESETS[base].fps:
+            fps = None  # one cache entry for the preset's own frame rate
+        scene = cached_scene(base, seed, None if fps is None else float(fps))
+        return scene.sequence(root, split)
+
+    def available(self, root: str | Path) -> bool:
+        """Always: the presets are generated, nothing has to be on disk."""
+        return True
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        return split == "train" or mot.split_dir(root, BENCHMARK, split).is_dir()
