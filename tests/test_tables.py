@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import re
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from roadtrack.harness.tables import (
     build_table,
     write_table,
 )
+from tests.conftest import require_shared
 
 PAPER_TEX = Path(__file__).resolve().parents[2] / "shared/docs/roadtrack-paper.tex"
 
@@ -320,12 +320,8 @@ def test_write_table_writes_three_files(metrics: pd.DataFrame, tmp_path: Path) -
 @pytest.fixture(scope="module")
 def paper_tex() -> str:
     """The paper's source: a failure on CI (it must be there), a skip elsewhere."""
-    if not PAPER_TEX.is_file():
-        message = f"the paper's LaTeX is not at {PAPER_TEX}: cannot check the transcription"
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(message)
-        pytest.skip(message)
-    return PAPER_TEX.read_text(encoding="utf-8")
+    return require_shared(PAPER_TEX, f"the paper's LaTeX is not at {PAPER_TEX}: cannot check "
+                                     "the transcription").read_text(encoding="utf-8")
 
 
 def tex_table(tex: str, label: str) -> str:

@@ -9,12 +9,22 @@ Each frame (paper, Section IV; shared/docs/simcai.md):
 3. assignment: Hungarian (scipy), pairs above `max_cost` rejected. With `high_score` set,
    tracks left unmatched get a second round against the low-scoring detections (ByteTrack's
    idea: occluded agents are often detected with low confidence), IoU only;
+   with `confirmed_first`, tentative tracks get a third round on what is left;
 4. update: Kalman update of matched tracks, birth after `n_init` consecutive hits, death
    after `max_age` missed frames (tentative tracks die at their first miss).
 Only confirmed tracks matched in this frame are output, unless `output_coasting`.
 
 All track data live in arrays (no per-track objects), so every step is a handful of array
 operations whatever the number of tracks.
+
+Two association paths, the same matches (`association` explains why and where ties may
+differ): dense (the tracks x detections matrix, `linear_sum_assignment`), quadratic to cubic in
+the number of agents but the fastest on a few tens; sparse (`association.py`: only the gated
+pairs, assigned by shortest augmenting paths on the sparse graph, or per connected component
+in the numpy reference), near-linear. `association="auto"` takes the dense path for frames of
+at most `DENSE_MAX_PAIRS` track-detection pairs (measured on one core: below it the dense path
+is faster), the sparse one above. The appearance term is computed per feasible pair (each
+value depends on its pair only, so both paths see the same bits).
 """
 
 from __future__ import annotations
@@ -26,11 +36,14 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import kalman, kernels
+from . import association, kalman, kernels
+from .association import INFEASIBLE, SparseCost
 from .motion.base import MotionModel, MotionState
 
 STAGES = ("predict", "cost", "assignment", "update")
-INFEASIBLE = 1e6
+ASSOCIATIONS = ("auto", "dense", "sparse")
+DENSE_MAX_PAIRS = 100 * 100  # "auto": tracks x detections up to this take the dense path
+Cost = np.ndarray | SparseCost
 
 
 @dataclass(frozen=True)
@@ -58,6 +71,8 @@ class TrackerConfig:
     use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
     motion_max_misses: int | None = 5  # tracks unmatched for longer coast on the filter's
     #   velocity instead of joining the motion model's joint prediction (None: all join)
+    association: str = "auto"  # "dense" matrix, "sparse" gated pairs, or "auto": dense up to
+    #   DENSE_MAX_PAIRS tracks x detections (the same matches either way)
 
     def __post_init__(self) -> None:
         if self.n_init < 1 or self.max_age < 0:
@@ -66,6 +81,8 @@ class TrackerConfig:
             raise ValueError("lambda_appearance must be in [0, 1]")
         if self.output not in ("filter", "detection"):
             raise ValueError("output must be 'filter' or 'detection'")
+        if self.association not in ASSOCIATIONS:
+            raise ValueError(f"association must be one of {ASSOCIATIONS}")
 
 
 def gated_cost_numpy(predicted: np.ndarray, centres: np.ndarray, heights: np.ndarray,
@@ -133,6 +150,13 @@ def _buffered(xywh: np.ndarray, buffer: float) -> np.ndarray:
     return out
 
 
+def _take(cost: Cost, rows: np.ndarray, cols: np.ndarray | None = None) -> Cost:
+    """cost[rows][:, cols] for either kind of cost."""
+    if isinstance(cost, SparseCost):
+        return cost.take(rows, cols)
+    return cost[rows] if cols is None else cost[rows][:, cols]
+
+
 def _normalise(features: np.ndarray) -> np.ndarray:
     return features / np.maximum(np.linalg.norm(features, axis=1, keepdims=True), 1e-12)
 
@@ -179,39 +203,67 @@ class RoadTrack:
         else:
             t.mean, t.cov = kalman.predict(t.mean, t.cov, velocity)
 
+    def _sparse(self, n_tracks: int, n_boxes: int) -> bool:
+        """This frame's association path (see the module docstring)."""
+        mode = self.config.association
+        return mode == "sparse" or (mode == "auto" and n_tracks * n_boxes > DENSE_MAX_PAIRS)
+
     def _cost(self, boxes: np.ndarray, features: np.ndarray | None, buffer: float = 0.0,
-              scores: np.ndarray | None = None) -> np.ndarray:
+              scores: np.ndarray | None = None, sparse: bool = False,
+              rows: np.ndarray | None = None) -> Cost:
+        """Cost of tracks `rows` (None: all) x `boxes`: a dense matrix, INFEASIBLE outside the
+        gate, or its feasible entries (`sparse`); the same numbers either way."""
         t, cfg = self.tracks, self.config
-        predicted = kalman.xyah_to_xywh(t.mean[:, :4])
+        mean = t.mean if rows is None else t.mean[rows]
+        track_features = t.features if rows is None or t.features is None else t.features[rows]
+        predicted = kalman.xyah_to_xywh(mean[:, :4])
         if buffer:
             predicted, boxes = _buffered(predicted, buffer), _buffered(boxes, buffer)
+        if sparse:
+            gated = association.gated_pairs if cfg.use_numba else association.gated_pairs_numpy
+            pairs = gated(predicted, mean[:, 0:2], mean[:, 3], boxes, cfg.gate)
+            values = self._pair_terms(pairs.values, pairs.rows, pairs.cols, scores, features,
+                                      track_features)
+            return pairs.with_values(values)
         if cfg.use_numba:
-            cost = np.empty((len(t), len(boxes)))
-            kernels.gated_iou_cost(predicted, boxes, t.mean[:, 0].copy(), t.mean[:, 1].copy(),
-                                   t.mean[:, 3].copy(), cfg.gate, INFEASIBLE, cost)
+            cost = np.empty((len(mean), len(boxes)))
+            kernels.gated_iou_cost(predicted, boxes, mean[:, 0].copy(), mean[:, 1].copy(),
+                                   mean[:, 3].copy(), cfg.gate, INFEASIBLE, cost)
         else:
-            cost = gated_cost_numpy(predicted, t.mean[:, 0:2], t.mean[:, 3], boxes, cfg.gate)
-        if scores is not None:
-            gated = cost >= INFEASIBLE
-            cost = 1.0 - (1.0 - cost) * scores[None, :]
-            cost[gated] = INFEASIBLE
-        lam = cfg.lambda_appearance
-        if lam > 0 and features is not None and t.features is not None:
-            cosine = 1.0 - t.features @ _normalise(features).T
-            gated = cost >= INFEASIBLE
-            # tracks born in frames without features have NaN appearance: IoU alone there
-            cost = np.where(np.isnan(cosine), cost, lam * cosine + (1 - lam) * cost)
-            cost[gated] = INFEASIBLE
+            cost = gated_cost_numpy(predicted, mean[:, 0:2], mean[:, 3], boxes, cfg.gate)
+        if scores is not None or self._appearance_on(features, track_features):
+            i, j = np.nonzero(~(cost >= INFEASIBLE))
+            cost[i, j] = self._pair_terms(cost[i, j], i, j, scores, features, track_features)
         return cost
 
-    def _associate(self, cost: np.ndarray, boxes: np.ndarray, high: np.ndarray, hi: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray]:
+    def _appearance_on(self, features: np.ndarray | None,
+                       track_features: np.ndarray | None) -> bool:
+        return (self.config.lambda_appearance > 0 and features is not None
+                and track_features is not None)
+
+    def _pair_terms(self, iou_cost: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                    scores: np.ndarray | None, features: np.ndarray | None,
+                    track_features: np.ndarray | None) -> np.ndarray:
+        """The score and appearance terms of feasible pairs (row, col), from 1 - IoU."""
+        cost = iou_cost
+        if scores is not None:
+            cost = 1.0 - (1.0 - cost) * scores[cols]
+        if self._appearance_on(features, track_features):
+            lam = self.config.lambda_appearance
+            cosine = association.pair_cosine(track_features, _normalise(features), rows, cols,
+                                             self.config.use_numba)
+            # tracks born in frames without features have NaN appearance: IoU alone there
+            cost = np.where(np.isnan(cosine), cost, lam * cosine + (1 - lam) * cost)
+        return cost
+
+    def _associate(self, cost: Cost, boxes: np.ndarray, high: np.ndarray, hi: np.ndarray,
+                   sparse: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """All rounds of matching: (track rows, detection columns) into this frame's arrays."""
         cfg, t = self.config, self.tracks
         n = len(t)
         first = t.confirmed if cfg.confirmed_first else np.ones(n, bool)
         order = np.flatnonzero(first)
-        r, c = self._assign(cost[order], cfg.max_cost)
+        r, c = self._assign(_take(cost, order), cfg.max_cost)
         rows, cols = [order[r]], [hi[c]]
         taken = np.zeros(n, bool)
         taken[order[r]] = True
@@ -220,7 +272,9 @@ class RoadTrack:
             eligible = ~taken & (t.confirmed & (t.misses == 0) if cfg.confirmed_first else True)
             rest = np.flatnonzero(eligible)
             if len(lo) and len(rest):
-                r2, c2 = self._assign(self._cost(boxes[lo], None)[rest], cfg.low_max_cost)
+                low = (self._cost(boxes[lo], None, sparse=True, rows=rest) if sparse
+                       else self._cost(boxes[lo], None)[rest])
+                r2, c2 = self._assign(low, cfg.low_max_cost)
                 rows.append(rest[r2])
                 cols.append(lo[c2])
                 taken[rest[r2]] = True
@@ -230,13 +284,17 @@ class RoadTrack:
             free[c] = False
             if len(tentative) and free.any():
                 fc = np.flatnonzero(free)
-                r3, c3 = self._assign(cost[tentative][:, fc], cfg.max_cost)
+                r3, c3 = self._assign(_take(cost, tentative, fc), cfg.max_cost)
                 rows.append(tentative[r3])
                 cols.append(hi[fc[c3]])
         return np.concatenate(rows), np.concatenate(cols)
 
-    @staticmethod
-    def _assign(cost: np.ndarray, max_cost: float) -> tuple[np.ndarray, np.ndarray]:
+    def _assign(self, cost: Cost, max_cost: float) -> tuple[np.ndarray, np.ndarray]:
+        """Optimal matching (rows, cols), pairs above max_cost rejected."""
+        if isinstance(cost, SparseCost):
+            edges = association.solve(cost, self.config.use_numba)
+            ok = cost.values[edges] <= max_cost
+            return cost.rows[edges[ok]], cost.cols[edges[ok]]
         if cost.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         rows, cols = linear_sum_assignment(cost)
@@ -309,10 +367,11 @@ class RoadTrack:
         t1 = clock()
         high = np.ones(len(boxes), bool) if cfg.high_score is None else scores >= cfg.high_score
         hi = np.flatnonzero(high)
+        sparse = self._sparse(len(self.tracks), len(hi))
         cost = self._cost(boxes[hi], None if features is None else features[hi], cfg.iou_buffer,
-                          scores[hi] if cfg.fuse_score else None)
+                          scores[hi] if cfg.fuse_score else None, sparse)
         t2 = clock()
-        rows, cols = self._associate(cost, boxes, high, hi)
+        rows, cols = self._associate(cost, boxes, high, hi, sparse)
         t3 = clock()
         unused = high.copy() if cfg.birth_score is None else scores >= cfg.birth_score
         unused[cols] = False

@@ -8,6 +8,12 @@ preferred velocities and carries on random multi-frame scenes.
 Shared with the reference: cos/sin of phi (`_cos_sin`, the same exact-zero rule) and, above
 `BRUTE_FORCE_MAX` agents, the k-d tree candidate pairs (`candidate_pairs`); below it the
 kernel finds the same candidates itself, in the same order.
+
+Scaling (issue 6): the able pairs are put in partner-choice order (score, id_w, id_k) by three
+stable merge sorts, last key first, instead of an insertion sort, which was O(n_able^2): in a
+crowd most agents are able to interact (about 1,100 pairs at 3,000 agents). A stable sort by
+the whole key gives the insertion sort's order exactly (equal keys keep their candidate order),
+so the partners, and every prediction, are unchanged.
 """
 
 from __future__ import annotations
@@ -106,20 +112,12 @@ def _step_kernel(ids, p, v, d_soc, tau, cos_phi, sin_phi, rho, dt, ci, ck, dist,
             hy = p[i, 1] + v[i, 1] * dt - p[k, 1]
             w[q], kk[q], score[q] = i, k, _hyp(hx, hy)
             q += 1
-    order = np.arange(n_able)
-    for a in range(1, n_able):  # insertion sort by (score, id_w, id_k): few able pairs
-        x = order[a]
-        b = a - 1
-        while b >= 0:
-            y = order[b]
-            wy, wx, ky, kx = ids[w[y]], ids[w[x]], ids[kk[y]], ids[kk[x]]
-            if score[y] > score[x] or (score[y] == score[x] and (
-                    wy > wx or (wy == wx and ky > kx))):
-                order[b + 1] = y
-                b -= 1
-            else:
-                break
-        order[b + 1] = x
+    # stable sorts from the last key to the first: the order of a stable sort by the whole
+    # key, i.e. of the insertion sort this replaced (O(n_able^2): in a crowd most agents are
+    # able to interact, thousands of pairs)
+    order = np.argsort(ids[kk], kind="mergesort")
+    order = order[np.argsort(ids[w][order], kind="mergesort")]
+    order = order[np.argsort(score[order], kind="mergesort")]
     for a in range(n_able):  # an undirected pair's second place can never win: both taken
         x = order[a]
         i, k = w[x], kk[x]
