@@ -93,7 +93,9 @@ def _sequences(exp: Experiment, root: Path) -> tuple[list[str], list[str]]:
     absent = [s for s in exp.sequences if s not in present]
     if absent and exp.missing == "error":
         raise DataError(root, f"experiment {exp.name}: {', '.join(absent)} not under the data "
-                              f"root ({exp.dataset} {exp.split}); set missing: skip to go without")
+                              f"root ({exp.dataset} {exp.split} has: "
+                              f"{', '.join(present) or 'none'}); set missing: skip to go "
+                              "without")
     notes = [f"{s} not under the data root: not run" for s in absent]
     return [s for s in exp.sequences if s in present], notes
 
