@@ -38,6 +38,7 @@ bench: install
 	  --data-root $(DATA) --json results/bench/mot17.json
 	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset traf \
 	  --data-root $(DATA) --json results/bench/traf.json
+	$(THREADS) $(VENV)/bin/harness bench --scaling --repeats 5 --json results/bench/scaling.json
 
 # The paper's tables: results/tables/tableN.{md,csv,tex}, Markdown printed. The data root is
 # $ROADTRACK_DATA, else configs/paper.yaml's data_root (../data beside the clone).

@@ -24,6 +24,7 @@ from .runner import run_sequence
 DEFAULT_AGENTS = (10, 30, 100, 300, 1000, 3000)
 DEFAULT_MOTIONS = ("constvel", "socialforce", "rvo", "simcai")
 FIT_FROM = 100
+VIEW = "top"
 WARMUP_FRAMES = 10
 
 
@@ -40,7 +41,9 @@ def fit_exponent(agents: list[float], ms: list[float], fit_from: float = FIT_FRO
 
 
 def _scene(agents: int, frames: int, seed: int, detections: str) -> tuple[Any, Any]:
-    seq = make_scene(agents, frames=frames, seed=seed).sequence()
+    # One view for every density: the front view's perspective packs boxes differently, and a
+    # change of geometry at some density would bend the curve the fit reads.
+    seq = make_scene(agents, frames=frames, seed=seed, view=VIEW).sequence()
     return seq, detector_for(detections, seed).detect_sequence(seq)
 
 
