@@ -47,12 +47,7 @@ def _scene(agents: int, frames: int, seed: int, detections: str) -> tuple[Any, A
     return seq, detector_for(detections, seed).detect_sequence(seq)
 
 
-def _time(motion: str, seq: Any, dets: Any, repeats: int,
-          tracker_params: dict[str, Any] | None) -> dict[str, Any]:
-    tracker = make_tracker(motion, None, tracker_params)
-    run_sequence(tracker, seq.name, dets.select(dets.frame <= WARMUP_FRAMES),
-                 min(WARMUP_FRAMES, seq.info.length))  # numba's cached kernels load
-    runs = [run_sequence(tracker, seq.name, dets, seq.info.length) for _ in range(repeats)]
+def _summary(runs: list[Any]) -> dict[str, Any]:
     run = sorted(runs, key=lambda r: r.fps)[len(runs) // 2]
     frame_ns = run.frame_ns
     return {
@@ -64,6 +59,22 @@ def _time(motion: str, seq: Any, dets: Any, repeats: int,
     }
 
 
+def _time(motions: list[str] | tuple[str, ...], seq: Any, dets: Any, repeats: int,
+          tracker_params: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
+    """Every model on the same scene, round-robin over the repeats (as a run's units are), so
+    a slow spell of the machine falls on all models alike."""
+    trackers = {m: make_tracker(m, None, tracker_params) for m in motions}
+    length = seq.info.length
+    for tracker in trackers.values():
+        run_sequence(tracker, seq.name, dets.select(dets.frame <= WARMUP_FRAMES),
+                     min(WARMUP_FRAMES, length))  # numba's cached kernels load
+    runs: dict[str, list[Any]] = {m: [] for m in motions}
+    for _ in range(repeats):
+        for m, tracker in trackers.items():
+            runs[m].append(run_sequence(tracker, seq.name, dets, length))
+    return {m: _summary(r) for m, r in runs.items()}
+
+
 def scaling_bench(motions: list[str] | tuple[str, ...] = DEFAULT_MOTIONS,
                   agents: list[int] | tuple[int, ...] = DEFAULT_AGENTS, *, frames: int = 100,
                   seed: int = 0, repeats: int = 3, detections: str = "gt-noise:maskrcnn-like",
@@ -73,8 +84,9 @@ def scaling_bench(motions: list[str] | tuple[str, ...] = DEFAULT_MOTIONS,
     for n in agents:
         seq, dets = _scene(int(n), frames, seed, detections)
         gt_per_frame = len(seq.gt) / max(seq.info.length, 1)
+        timings = _time(motions, seq, dets, repeats, tracker_params)
         for motion in motions:
-            timing = _time(motion, seq, dets, repeats, tracker_params)
+            timing = timings[motion]
             results.append({"motion": motion, "dataset": "synth", "sequence": seq.name,
                             "agents": int(n), "frames": int(seq.info.length),
                             "gt_per_frame": gt_per_frame,

@@ -33,7 +33,10 @@ def accuracy(metrics: pd.DataFrame) -> dict[str, dict[str, float]]:
 
 
 def speed_ratios(metrics: pd.DataFrame) -> dict[str, float]:
-    """`experiment/variant` -> COMBINED FPS over the experiment's constvel COMBINED FPS."""
+    """`experiment/variant` -> COMBINED FPS over the experiment's constvel COMBINED FPS.
+
+    From `FPS_floor` (each frame's fastest timed pass): measured here on a quiet machine, the
+    median pass's ratios moved by up to 30 % between identical runs, the floor's by 1-2 %."""
     out = {}
     combined = metrics[metrics["sequence"] == COMBINED]
     for experiment, rows in combined.groupby("experiment", sort=False):
@@ -41,7 +44,8 @@ def speed_ratios(metrics: pd.DataFrame) -> dict[str, float]:
         if base.empty:
             continue
         for r in rows.itertuples(index=False):
-            out[f"{experiment}/{r.variant}"] = float(r.FPS) / float(base["FPS"].iloc[0])
+            out[f"{experiment}/{r.variant}"] = (float(r.FPS_floor)
+                                                / float(base["FPS_floor"].iloc[0]))
     return out
 
 

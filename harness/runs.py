@@ -31,15 +31,16 @@ from .fingerprint import fingerprint
 from .plan import Experiment, Unit, slug, variants
 from .scoring import COLUMNS, SequenceInput, score
 from .submission import zip_submission
-from .units import detect_unit, file_sha256, is_complete, load_sequence, run_unit
+from .units import detect_unit, file_sha256, groups_of, is_complete, load_sequence, run_group
 
 COMBINED = "COMBINED"
 KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
                "detections", "sequence")
-METRIC_COLUMNS = (*KEY_COLUMNS, *COLUMNS, "FPS", "agents_per_frame")
+METRIC_COLUMNS = (*KEY_COLUMNS, *COLUMNS, "FPS", "agents_per_frame", "FPS_floor")
 TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "sequence", "frames",
                   "detections", "agents_per_frame", "fps", "tracker_s", "predict_ms", "cost_ms",
-                  "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms", "repeats")
+                  "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms", "repeats",
+                  "fps_floor")
 
 
 @dataclass
@@ -176,16 +177,21 @@ def _progress(total: int, frames: int, desc: str, enabled: bool) -> Any:
     return bar
 
 
-def _drive(fn: Callable, units: list[Unit], options: RunOptions, desc: str) -> list[Any]:
-    bar = _progress(len(units), sum(u.frames for u in units), desc, options.progress)
+def _drive(fn: Callable, items: list[Any], options: RunOptions, desc: str) -> list[Any]:
+    """Run `fn` on every item (a unit, or a group of units) with a bar of units and frames."""
+    def units_of(item: Any) -> tuple[Unit, ...]:
+        return item if isinstance(item, tuple) else (item,)
+
+    bar = _progress(sum(len(units_of(i)) for i in items),
+                    sum(u.frames for i in items for u in units_of(i)), desc, options.progress)
     results = []
     try:
-        for unit, result in execute(fn, units, options.executor, options.workers,
+        for item, result in execute(fn, items, options.executor, options.workers,
                                     options.scheduler):
             results.append(result)
-            bar.frames_done += unit.frames
+            bar.frames_done += sum(u.frames for u in units_of(item))
             bar.set_postfix_str(f"frames {bar.frames_done}/{bar.frames_total}", refresh=False)
-            bar.update(1)
+            bar.update(len(units_of(item)))
     finally:
         bar.close()
     return results
@@ -206,12 +212,12 @@ def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | No
         inputs = {(u.dataset, u.sequence, u.split, u.detections, u.seed, u.embedder): u
                   for u in todo}
         _drive(detect_unit, list(inputs.values()), options, "detecting")
-    _drive(run_unit, todo, options, "tracking")
+    _drive(run_group, groups_of(todo), options, "tracking")
     metrics, timings = collect(config, units)
     run = Run(folder, units, metrics, timings, notes, len(todo))
     if len(metrics):
         write_text_atomic(folder / "metrics.csv", metrics.to_csv(index=False))  # exact floats
-    write_text_atomic(folder / "timings.csv", timings.to_csv(index=False, float_format="%.6g"))
+    write_text_atomic(folder / "timings.csv", timings.to_csv(index=False))
     for name in {u.experiment for u in units if u.split == "test"}:
         notes[name].extend(_submissions(folder, [u for u in units if u.experiment == name]))
     return run
@@ -247,7 +253,13 @@ def _timing_row(unit: Unit, record: dict[str, Any]) -> dict[str, Any]:
         **{f"{s}_ms": v for s, v in record["stages_ms"].items()},
         "latency_median_ms": record["latency_ms"]["median"],
         "latency_p95_ms": record["latency_ms"]["p95"], "repeats": record["repeats"],
+        "fps_floor": record["fps_floor"],
     }
+
+
+def _rate(frames: int, seconds: list[float]) -> float:
+    total = sum(seconds)
+    return frames / total if total else float("inf")
 
 
 def collect(config: Config, units: list[Unit]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -279,11 +291,13 @@ def collect(config: Config, units: list[Unit]) -> tuple[pd.DataFrame, pd.DataFra
             if u.sequence in scores.sequences:
                 r = records[u.key]
                 rows.append({**base, "sequence": u.sequence, **scores.sequences[u.sequence],
-                             "FPS": r["fps"], "agents_per_frame": r["detections"] / r["frames"]})
+                             "FPS": r["fps"], "agents_per_frame": r["detections"] / r["frames"],
+                             "FPS_floor": r["fps_floor"]})
         frames = sum(records[u.key]["frames"] for u in scored)
-        seconds = sum(records[u.key]["tracker_s"] for u in scored)
         rows.append({**base, "sequence": COMBINED, **scores.combined,
-                     "FPS": frames / seconds if seconds else float("inf"),
+                     "FPS": _rate(frames, [records[u.key]["tracker_s"] for u in scored]),
                      "agents_per_frame": sum(records[u.key]["detections"] for u in scored)
-                     / max(frames, 1)})
+                     / max(frames, 1),
+                     "FPS_floor": _rate(frames,
+                                        [records[u.key]["tracker_floor_s"] for u in scored])})
     return pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings

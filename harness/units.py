@@ -24,12 +24,10 @@ from roadtrack.trackers.tracker import STAGES
 
 from .detection.base import Detector, Embedder
 from .detection.cache import StageCache
-from .detection.stage import make_embedder
+from .detection.stage import StageResult, make_embedder
 from .experiment import caption, detector_for, load_detections, make_tracker
 from .plan import Unit
 from .runner import RunResult, run_sequence
-
-WARMUP_FRAMES = 30  # untimed frames first: numba's cached kernels load, caches fill
 
 
 @lru_cache(maxsize=16)
@@ -79,41 +77,32 @@ def detect_unit(unit: Unit) -> str:
     return unit.key
 
 
-def _timed_runs(unit: Unit, tracker: Any, dets: Any, features: Any, length: int
-                ) -> list[RunResult]:
-    warm = dets.select(dets.frame <= WARMUP_FRAMES)
-    run_sequence(tracker, unit.sequence, warm, min(length, WARMUP_FRAMES),
-                 None if features is None else features[dets.frame <= WARMUP_FRAMES])
-    runs = [run_sequence(tracker, unit.sequence, dets, length, features)
-            for _ in range(unit.repeats)]
+def _check_deterministic(unit: Unit, runs: list[RunResult]) -> None:
     first = runs[0].outputs
     for other in runs[1:]:  # the tracker is deterministic: any difference is a bug
         if not (np.array_equal(first.id, other.outputs.id)
                 and np.array_equal(first.xywh, other.outputs.xywh)):
             raise RuntimeError(f"{unit.key}: repeated runs gave different outputs")
-    return runs
 
 
-def run_unit(unit: Unit) -> dict[str, Any]:
-    """Detect (through the cache), track with warm-up and repeats, write outputs and record."""
-    seq = _quiet_load(unit)
-    cache = StageCache(unit.cache_dir) if unit.cache_dir else None
-    detector = _detector(unit.detections, unit.seed, unit.weights)
-    dets, features, stage = load_detections(
-        seq, detector, unit.min_score, cache, _embedder(unit.embedder) if unit.embedder else None)
-    tracker = make_tracker(unit.motion, unit.motion_params, unit.tracker_params)
-    runs = _timed_runs(unit, tracker, dets, features, seq.info.length)
+def _record(unit: Unit, runs: list[RunResult], n_dets: int, detector: Detector,
+            stage: StageResult) -> dict[str, Any]:
     median = sorted(runs, key=lambda r: r.fps)[len(runs) // 2]
     write_results(unit.outputs, median.outputs)
     frame_ns = median.frame_ns
+    # Noise only ever adds time, so each frame's fastest pass is the cleanest estimate of its
+    # own cost: `fps_floor`, what `harness regress` compares (code, not the machine's mood).
+    floor_ns = np.min(np.stack([r.frame_ns for r in runs]), axis=0)
     record = {
         "unit": unit.key, "experiment": unit.experiment, "variant": unit.variant,
         "motion": unit.motion, "dataset": unit.dataset, "split": unit.split,
-        "sequence": unit.sequence, "frames": int(median.frames), "detections": len(dets),
+        "sequence": unit.sequence, "frames": int(median.frames), "detections": n_dets,
         "detections_caption": caption(detector), "detection_params": stage.key["source"],
         "outputs": str(Path(unit.outputs).relative_to(Path(unit.record).parents[1])),
         "outputs_sha256": file_sha256(unit.outputs),
         "fps": float(median.fps), "fps_runs": [float(r.fps) for r in runs],
+        "fps_floor": float(median.frames / (floor_ns.sum() / 1e9)) if floor_ns.sum() else
+        float("inf"), "tracker_floor_s": float(floor_ns.sum()) / 1e9,
         "tracker_s": float(frame_ns.sum()) / 1e9, "repeats": unit.repeats,
         "latency_ms": {"median": float(np.median(frame_ns)) / 1e6,
                        "p95": float(np.percentile(frame_ns, 95)) / 1e6},
@@ -121,3 +110,42 @@ def run_unit(unit: Unit) -> dict[str, Any]:
     }
     write_text_atomic(unit.record, json.dumps(record, indent=1, default=str) + "\n")
     return record
+
+
+def run_group(group: tuple[Unit, ...]) -> list[dict[str, Any]]:
+    """Track one sequence with every variant of its experiment that is due, round-robin.
+
+    The variants share the detections (read once) and the same stretch of machine time: each
+    repeat times every variant once before the next repeat starts, so a slow spell of the
+    machine falls on all of them, and the ratios between them (what `regress` judges) hold.
+    Each unit's outputs, then its record, are written when its passes are done.
+    """
+    unit = group[0]
+    if any((u.experiment, u.sequence) != (unit.experiment, unit.sequence) for u in group):
+        raise ValueError("a group is the units of one experiment on one sequence")
+    seq = _quiet_load(unit)
+    cache = StageCache(unit.cache_dir) if unit.cache_dir else None
+    detector = _detector(unit.detections, unit.seed, unit.weights)
+    dets, features, stage = load_detections(
+        seq, detector, unit.min_score, cache, _embedder(unit.embedder) if unit.embedder else None)
+    length = seq.info.length
+    trackers = [make_tracker(u.motion, u.motion_params, u.tracker_params) for u in group]
+    for tracker in trackers:
+        run_sequence(tracker, unit.sequence, dets, length, features)  # warm-up pass, untimed
+    runs: list[list[RunResult]] = [[] for _ in group]
+    for _ in range(unit.repeats):
+        for tracker, own in zip(trackers, runs, strict=True):
+            own.append(run_sequence(tracker, unit.sequence, dets, length, features))
+    records = []
+    for u, own in zip(group, runs, strict=True):
+        _check_deterministic(u, own)
+        records.append(_record(u, own, len(dets), detector, stage))
+    return records
+
+
+def groups_of(units: list[Unit]) -> list[tuple[Unit, ...]]:
+    """Units by (experiment, sequence), in their first unit's order."""
+    out: dict[tuple[str, str], list[Unit]] = {}
+    for u in units:
+        out.setdefault((u.experiment, u.sequence), []).append(u)
+    return [tuple(g) for g in out.values()]

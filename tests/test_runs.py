@@ -67,7 +67,7 @@ def _run(config: Path, out: Path, *extra: str) -> Path:
 
 
 def _accuracy(folder: Path) -> pd.DataFrame:
-    return pd.read_csv(folder / "metrics.csv").drop(columns=["FPS"])
+    return pd.read_csv(folder / "metrics.csv").drop(columns=["FPS", "FPS_floor"])
 
 
 def test_grid_expands_into_named_variants_with_precedence(config: Path) -> None:
