@@ -118,6 +118,10 @@ def plan(config: Config, root: Path, folder: Path, cache_dir: Path | None,
             if seq.gt is None and not seq.det_files():
                 notes[name].append(f"{seq_name}: no gt and no detections, nothing to track")
                 continue
+            if seq.gt is None and exp.split == "train":  # e.g. MOT15's det-only copies here
+                notes[name].append(f"{seq_name}: no gt in a train split, nothing to score: "
+                                   "not run")
+                continue
             spec = (exp.detections or config.options(exp.dataset).detections
                     or ("public" if seq.det_files() else GT_NOISE))
             for variant in variants(config, exp):

@@ -200,3 +200,14 @@ def test_render_draws_frames_of_a_run(shared_data: Path, tmp_path: Path) -> None
     images = sorted((shared_data / "MOT17/train/MOT17-09-FRCNN/img1").glob("*.jpg"))
     assert sorted(p.name for p in frames.glob("*.png")) == [f"{p.stem}.png" for p in images]
     assert main(["render", run, "--sequence", "nope"]) == 2
+
+
+def test_a_train_sequence_without_gt_is_noted_not_run(shared_data: Path, tmp_path: Path,
+                                                      capsys) -> None:
+    config = tmp_path / "c.yaml"
+    config.write_text(f"data_root: {shared_data}\nexperiments:\n  m:\n    dataset: mot15\n"
+                      "    detections: public:det_frcnn.txt\n"
+                      "    sequences: [TUD-Campus, ADL-Rundle-6]\n    motion: constvel\n")
+    folder = _run(config, tmp_path / "runs", "--executor", "serial")
+    assert set(pd.read_csv(folder / "metrics.csv")["sequence"]) == {"TUD-Campus", "COMBINED"}
+    assert "ADL-Rundle-6: no gt in a train split, nothing to score" in capsys.readouterr().out
