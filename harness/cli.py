@@ -30,7 +30,7 @@ def _csv_list(text: str) -> list[str]:
 def _add_datasets(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("datasets", help="list the known datasets or verify one on disk")
     dsub = p.add_subparsers(dest="datasets_command", required=True,
-                            metavar="{list,verify,export-traf}")
+                            metavar="{list,verify,export-traf,export-synth}")
     lp = dsub.add_parser("list", help="known datasets and whether they are under the data root")
     lp.add_argument("--data-root", help="folder holding MOT15/, MOT17/, TRAF/ ... "
                     "(default: $ROADTRACK_DATA, else the config's data_root, else ./data)")
@@ -51,6 +51,14 @@ def _add_datasets(sub: argparse._SubParsersAction) -> None:
     ep.add_argument("--config", help="harness config file (YAML)")
     ep.add_argument("--fps", type=float, help="frame rate to record (default: config, else 30)")
     ep.add_argument("--out", required=True, help="root to write TRAF/train/ under")
+    sp = dsub.add_parser("export-synth", help="write a synthetic scene in MOTChallenge layout "
+                         "(<out>/SYNTH/train/<SEQ>/{gt/gt.txt, seqinfo.ini[, img1/]}); run on "
+                         "it with --data-root <out>")
+    sp.add_argument("--preset", required=True, type=_csv_list,
+                    help="preset name(s), e.g. dense-100 (add -seedN for another seed)")
+    sp.add_argument("--frames", action="store_true", help="also render the frames (img1/), "
+                    "so image detectors and embedders can run on them")
+    sp.add_argument("--out", required=True, help="root to write SYNTH/train/ under")
 
 
 def _add_score(sub: argparse._SubParsersAction) -> None:
@@ -234,7 +242,7 @@ def _cmd_datasets(args: argparse.Namespace) -> int:
 
     from .config import load_config
 
-    config = load_config(args.config)
+    config = load_config(getattr(args, "config", None))
     if args.datasets_command == "list":
         root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=False)
         for name, dataset in sorted(registry.DATASETS.items()):
@@ -242,7 +250,18 @@ def _cmd_datasets(args: argparse.Namespace) -> int:
             print(f"{name:<8} {here:<10} {dataset.describe()}")
         print(f"data root: {root}")
         return 0
-    root = registry.resolve_data_root(args.data_root, config.data_root)
+    if args.datasets_command == "export-synth":
+        from roadtrack.datasets.synth import export, preset
+        from roadtrack.datasets.synth.generate import parse_name
+
+        for name in args.preset:
+            base, seed = parse_name(name)
+            folder = export(preset(base, seed=seed), args.out, frames=args.frames)
+            print(f"wrote {folder}")
+        return 0
+    needs = getattr(args, "dataset", None) is None or registry.get_dataset(
+        args.dataset).needs_data_root
+    root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=needs)
     if args.datasets_command == "export-traf":
         fps = args.fps or config.fps("traf")
         written = export_traf(root, args.out, fps=fps)

@@ -59,3 +59,17 @@ def test_bench_scaling_json_schema(tmp_path: Path) -> None:
     assert set(data["exponent_stages"]["simcai"]) == set(first["stages_ms"])
     assert "git_sha" in data["fingerprint"] and out.with_suffix(".png").is_file()
     assert main(["bench", "--scaling", "--agents", "ten"]) == 2
+
+
+def test_export_synth_then_load_the_export(tmp_path: Path, capsys) -> None:
+    from roadtrack.datasets.registry import get_dataset
+
+    assert main(["datasets", "export-synth", "--preset", "sparse-10-seed3", "--out",
+                 str(tmp_path)]) == 0
+    folder = tmp_path / "SYNTH/train/sparse-10-seed3"
+    assert (folder / "gt/gt.txt").is_file() and (folder / "seqinfo.ini").is_file()
+    generated = get_dataset("synth").load(tmp_path / "none", "sparse-10-seed3")
+    exported = get_dataset("synth").load(tmp_path, "sparse-10-seed3")
+    assert exported.folder == folder
+    assert np.array_equal(generated.gt.xywh, exported.gt.xywh)
+    assert main(["datasets", "export-synth", "--preset", "nope", "--out", str(tmp_path)]) == 2
