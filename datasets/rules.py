@@ -42,6 +42,9 @@ RULES: dict[str, EvalRules] = {
     "MOT20": EvalRules("MOT20", (1,), _MOT16_DISTRACTORS + (MOT_CLASSES["non_mot_vehicle"],)),
     # TRAF gt has no classes and no ignore flags: every annotated agent counts.
     "TRAF": EvalRules("TRAF", None),
+    # Synthetic scenes (datasets/synth): every agent type counts; gt of conf 0 (under 10 %
+    # visible) is ignored, as everywhere.
+    "SYNTH": EvalRules("SYNTH", None),
 }
 
 

@@ -69,7 +69,7 @@ def _add_score(sub: argparse._SubParsersAction) -> None:
         "benchmark's preprocessing; numbers equal the MOTChallenge devkit and TrackEval 1.3.0.",
     )
     p.add_argument("--benchmark", required=True, type=str.upper,
-                   choices=["MOT15", "MOT16", "MOT17", "MOT20", "TRAF"])
+                   choices=["MOT15", "MOT16", "MOT17", "MOT20", "TRAF", "SYNTH"])
     p.add_argument("--gt-root", required=True, help="split folder holding <SEQ>/gt/gt.txt "
                    "(for TRAF also a folder of raw <SEQ>_gt.txt files)")
     p.add_argument("--tracker-dir", required=True, help="folder holding <SEQ>.txt")

@@ -73,3 +73,23 @@ def test_export_synth_then_load_the_export(tmp_path: Path, capsys) -> None:
     assert exported.folder == folder
     assert np.array_equal(generated.gt.xywh, exported.gt.xywh)
     assert main(["datasets", "export-synth", "--preset", "nope", "--out", str(tmp_path)]) == 2
+
+
+def test_score_an_export_against_itself(tmp_path: Path) -> None:
+    """gt as the tracker output scores perfectly under the SYNTH rules, hidden boxes ignored."""
+    from roadtrack.datasets.registry import get_dataset
+
+    assert main(["datasets", "export-synth", "--preset", "urban-30", "--out", str(tmp_path)]) == 0
+    seq = get_dataset("synth").load(tmp_path, "urban-30")
+    assert seq.benchmark == "SYNTH" and (seq.gt.conf == 0).any()
+    tracker = tmp_path / "trk"
+    tracker.mkdir()
+    lines = (seq.folder / "gt/gt.txt").read_text().splitlines()
+    (tracker / "urban-30.txt").write_text(
+        "".join(",".join(line.split(",")[:6]) + ",1,-1,-1,-1\n" for line in lines
+                if line.split(",")[6] != "0"))
+    out = tmp_path / "s.json"
+    assert main(["score", "--benchmark", "SYNTH", "--gt-root", str(tmp_path / "SYNTH/train"),
+                 "--tracker-dir", str(tracker), "--json", str(out), "--quiet"]) == 0
+    combined = json.loads(out.read_text())["combined"]
+    assert combined["MOTA"] == 100.0 and combined["IDF1"] == 100.0

@@ -8,14 +8,13 @@ Names may carry a seed: `dense-100-seed3`.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 from .. import mot
 from ..registry import Dataset
 from ..sequence import Sequence, check_split
 from ..textio import DataError
-from .generate import BENCHMARK, RULES, cached_scene, parse_name
+from .generate import BENCHMARK, cached_scene, parse_name
 from .presets import PRESET_NAMES, PRESETS
 
 
@@ -44,9 +43,7 @@ class Synth(Dataset):
         check_split(split)
         folder = mot.split_dir(root, BENCHMARK, split) / name
         if folder.is_dir():
-            # TRAF's rules are SYNTH's (every class scored, conf 0 ignored); mot knows TRAF.
-            seq = mot.load_sequence(folder, "TRAF", split, fps=fps)
-            return replace(seq, benchmark=BENCHMARK, rules=RULES)
+            return mot.load_sequence(folder, BENCHMARK, split, fps=fps)
         base, seed = parse_name(name)
         if split != "train" or base not in PRESETS:
             known = ", ".join(self.sequences(root, split)) or "none"

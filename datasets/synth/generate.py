@@ -28,8 +28,8 @@ from .presets import PRESETS, SceneSpec, preset, scene_spec
 from .visibility import clip_boxes, visibility
 
 BENCHMARK = "SYNTH"
-# Every agent type is scored, boxes marked conf 0 are ignored: TRAF's rules exactly.
-RULES: EvalRules = rules_for("TRAF")
+# Every agent type is scored, boxes marked conf 0 are ignored (datasets/rules.py, SYNTH).
+RULES: EvalRules = rules_for("SYNTH")
 BOX_DECIMALS, VIS_DECIMALS = 2, 3
 _SEED_SUFFIX = re.compile(r"^(?P<base>.+)-seed(?P<seed>\d+)$")
 
