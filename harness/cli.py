@@ -9,7 +9,7 @@ import os
 import sys
 
 # Timed commands run on one thread a process (conventions.md); workers inherit it.
-if len(sys.argv) > 1 and sys.argv[1] in ("bench", "run", "table", "regress"):
+if len(sys.argv) > 1 and sys.argv[1] in ("bench", "run", "table", "regress", "demo"):
     for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
         os.environ.setdefault(_var, "1")
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -101,15 +101,11 @@ def _sequences(exp: Experiment, root: Path) -> tuple[list[str], list[str]]:
     return [s for s in exp.sequences if s in present], notes
 
 
-def plan(config: Config, root: Path, folder: Path, cache_dir: Path | None,
-         only: Iterable[str] | None = None) -> tuple[list[Unit], dict[str, list[str]]]:
-    """Every unit of the config (or of the experiments in `only`), in a fixed order."""
+def plan(config: Config, root: Path, cache_dir: Path | None
+         ) -> tuple[list[Unit], dict[str, list[str]]]:
+    """Every unit of the config, in a fixed order; their files relative to the run folder."""
     units, notes = [], {}
-    names = list(config.experiments) if only is None else list(only)
-    for name in names:
-        if name not in config.experiments:
-            raise ValueError(f"no experiment {name!r}; defined: {', '.join(config.experiments)}")
-        exp = config.experiments[name]
+    for name, exp in config.experiments.items():
         sequences, notes[name] = _sequences(exp, root)
         fps = config.fps(exp.dataset)
         min_score = exp.min_score if exp.min_score is not None else config.min_score(exp.dataset)
@@ -125,7 +121,7 @@ def plan(config: Config, root: Path, folder: Path, cache_dir: Path | None,
             spec = (exp.detections or config.options(exp.dataset).detections
                     or ("public" if seq.det_files() else GT_NOISE))
             for variant in variants(config, exp):
-                out = (folder / "outputs" / name / slug(variant.name)
+                out = (Path("outputs") / name / slug(variant.name)
                        / f"{seq.benchmark}-{exp.split}" / "roadtrack" / "data" / f"{seq_name}.txt")
                 units.append(Unit(
                     experiment=name, variant=variant.name, dataset=exp.dataset, split=exp.split,
@@ -135,7 +131,7 @@ def plan(config: Config, root: Path, folder: Path, cache_dir: Path | None,
                     motion=variant.motion, motion_params=variant.motion_params,
                     tracker_params=variant.tracker_params, repeats=exp.repeats,
                     frames=seq.info.length, outputs=str(out),
-                    record=str(folder / "units" / f"{name}__{slug(variant.name)}__{seq_name}.json"),
+                    record=str(Path("units") / f"{name}__{slug(variant.name)}__{seq_name}.json"),
                 ))
     return units, notes
 
@@ -160,14 +156,16 @@ def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
             "tables": {n: list(e) for n, e in config.tables.items()}}
 
 
-def run_folder(config: Config, root: Path, out_root: Path) -> tuple[Path, dict[str, Any]]:
+def run_folder(config: Config, spec: dict[str, Any], out_root: Path) -> Path:
     """The run's folder: `<config name>-<hash of the resolved config and the code>`."""
-    units, _ = plan(config, root, Path("/"), None)
-    spec = resolved(config, root, units)
     digest = hashlib.sha256(json.dumps({"spec": spec, "code": code_hash()}, sort_keys=True,
                                        default=str).encode()).hexdigest()[:10]
     stem = Path(config.path).stem if config.path else "run"
-    return out_root / f"{stem}-{digest}", spec
+    return out_root / f"{stem}-{digest}"
+
+
+def _rooted(unit: Unit, folder: Path) -> Unit:
+    return replace(unit, outputs=str(folder / unit.outputs), record=str(folder / unit.record))
 
 
 def _progress(total: int, frames: int, desc: str, enabled: bool) -> Any:
@@ -204,8 +202,17 @@ def _drive(fn: Callable, items: list[Any], options: RunOptions, desc: str) -> li
 def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | None,
                 options: RunOptions) -> Run:
     """Plan, run the incomplete units (detections first, once per input), collect."""
-    folder, spec = run_folder(config, root, out_root)
-    units, notes = plan(config, root, folder, cache_dir, options.only)
+    units, notes = plan(config, root, cache_dir)  # all of them: the folder is the config's
+    spec = resolved(config, root, units)
+    folder = run_folder(config, spec, out_root)
+    if options.only is not None:
+        unknown = [n for n in options.only if n not in config.experiments]
+        if unknown:
+            raise ValueError(f"no experiment {unknown[0]!r}; defined: "
+                             f"{', '.join(config.experiments)}")
+        units = [u for u in units if u.experiment in options.only]
+        notes = {n: notes[n] for n in options.only}
+    units = [_rooted(u, folder) for u in units]
     folder.mkdir(parents=True, exist_ok=True)
     write_text_atomic(folder / "config.yaml", yaml.safe_dump(spec, sort_keys=False))
     stamp = {**fingerprint(), "code_hash": code_hash(),
