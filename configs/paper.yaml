@@ -36,8 +36,20 @@ experiments:
     dataset: mot17   # MOT16's videos with refined gt; use `dataset: mot16` if you have MOT16
     label: "MOT16 (proxy: MOT17 train, FRCNN dets)"
     motion: [constvel, socialforce, rvo, simcai]
+  # ... and the test sets the paper's numbers come from: tracked and written as submissions for
+  # the MOTChallenge server when they are under the data root.
+  mot15-test:
+    dataset: mot15
+    split: test
+    missing: skip
+    motion: simcai
+  mot16-test:
+    dataset: mot16
+    split: test
+    missing: skip
+    motion: simcai
 tables:
   1: {experiments: [traf]}
   2: {experiments: [kitti, kitti16]}
-  3: {experiments: [mot15, mot16]}
+  3: {experiments: [mot15, mot16, mot15-test, mot16-test]}
   4: {experiments: [traf]}

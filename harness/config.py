@@ -28,7 +28,15 @@ from roadtrack.datasets.textio import DataError
 from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
 
 from .plan import Experiment, parse_experiments, parse_tables
-from .schema import ConfigError, expect, key_lines, line_of, no_unknown, tracker_section
+from .schema import (
+    ConfigError,
+    check_grid,
+    expect,
+    key_lines,
+    line_of,
+    no_unknown,
+    tracker_section,
+)
 
 # Detector score scales differ, so do the thresholds: MOT15's public ACF scores run -1 to 85
 # (median 34); MOT17's FRCNN scores, MOT15's det_frcnn.txt and the simulated detections run
@@ -161,10 +169,8 @@ def _parse(path: Path, data: Any) -> Config:
             raise ConfigError(path, f"motion: unknown model {model!r}; known: "
                                     f"{', '.join(sorted(MOTION_MODELS))}", f"motion.{model}")
         expect(path, f"motion.{model}", params, (dict,), "a mapping of parameters")
-        try:
-            get_motion_model(str(model), **params)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(path, f"motion.{model}: {exc}", f"motion.{model}") from None
+        check_grid(path, f"motion.{model}", params,
+                   lambda model=str(model), **p: get_motion_model(model, **p))
         motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file

@@ -81,6 +81,10 @@ class RunReport:
 
 def make_tracker(motion: str, motion_params: dict[str, Any] | None = None,
                  tracker_params: dict[str, Any] | None = None) -> RoadTrack:
+    for key, value in {**(motion_params or {}), **(tracker_params or {})}.items():
+        if isinstance(value, list):
+            raise ValueError(f"{key}: {value} is a parameter grid; grids expand in "
+                             "harness run --config (one variant per point)")
     try:
         config = TrackerConfig(**(tracker_params or {}))
     except TypeError as exc:

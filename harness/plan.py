@@ -7,17 +7,23 @@ one variant on one sequence: the grain of parallelism, resumption and timing.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from roadtrack.datasets.registry import dataset_names
 from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
-from roadtrack.trackers.tracker import TrackerConfig
 
 from .detection.stage import parse_spec
-from .schema import ConfigError, expect, no_unknown
+from .schema import (
+    ConfigError,
+    check_grid,
+    expect,
+    grid_keys,
+    grid_points,
+    no_unknown,
+    tracker_section,
+)
 
 if TYPE_CHECKING:
     from .config import Config
@@ -97,32 +103,20 @@ def slug(text: str) -> str:
     return "".join(c if c.isalnum() or c in "=.-+" else "_" for c in text)
 
 
-def _grid_points(values: dict[str, Any]) -> list[dict[str, Any]]:
-    keys = sorted(k for k, v in values.items() if isinstance(v, list))
-    fixed = {k: v for k, v in values.items() if not isinstance(v, list)}
-    return [{**fixed, **dict(zip(keys, combo, strict=True))}
-            for combo in itertools.product(*(values[k] for k in keys))] or [fixed]
-
-
-def _grid_keys(values: dict[str, Any]) -> list[str]:
-    return sorted(k for k, v in values.items() if isinstance(v, list))
-
-
 def variants(config: Config, experiment: Experiment) -> list[Variant]:
     """Every motion model times every grid point, in a fixed order."""
     out = []
-    base_tracker = config.tracker_params(experiment.dataset, experiment.detections)
+    tracker = {**config.tracker_params(experiment.dataset, experiment.detections),
+               **experiment.tracker}  # a list anywhere in the precedence chain is a grid
     for motion in experiment.motion:
-        own = experiment.params.get(motion, {})
-        keys = _grid_keys(own) + _grid_keys(experiment.tracker)
-        for m_point in _grid_points(own):
-            for t_point in _grid_points(experiment.tracker):
+        own = {**config.motion_params(motion), **experiment.params.get(motion, {})}
+        keys = grid_keys(own) + grid_keys(tracker)
+        for m_point in grid_points(own):
+            for t_point in grid_points(tracker):
                 point = {**m_point, **t_point}
                 grid = {k: point[k] for k in keys}
                 name = " ".join([motion, *(f"{k}={v}" for k, v in grid.items())])
-                out.append(Variant(name, motion, grid,
-                                   {**config.motion_params(motion), **m_point},
-                                   {**base_tracker, **t_point}))
+                out.append(Variant(name, motion, grid, m_point, t_point))
     return out
 
 
@@ -136,18 +130,6 @@ def _names(path: Path, key: str, value: Any, known: list[str] | None = None,
             raise ConfigError(path, f"{key}: unknown {what} {item!r}; known: {', '.join(known)}",
                               f"{key}.{i}" if not isinstance(value, str) else key)
     return tuple(i.lower() if known is not None else i for i in items)
-
-
-def _check_grid(path: Path, key: str, values: dict[str, Any], build: Any) -> None:
-    """Every grid point must build: a wrong value fails when the config loads, not mid-run."""
-    for k, v in values.items():
-        if isinstance(v, list) and not v:
-            raise ConfigError(path, f"{key}.{k}: an empty grid", f"{key}.{k}")
-    for point in _grid_points(values):
-        try:
-            build(**point)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(path, f"{key}: {exc}", key) from None
 
 
 def _optional(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
@@ -189,12 +171,9 @@ def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
                                     f"motion models ({', '.join(motion)})",
                               f"{where}.params.{model}")
         expect(path, f"{where}.params.{model}", values, (dict,), "a mapping of parameters")
-        _check_grid(path, f"{where}.params.{model}", values,
+        check_grid(path, f"{where}.params.{model}", values,
                     lambda model=model, **p: get_motion_model(model, **p))
-    tracker = expect(path, f"{where}.tracker", data.get("tracker") or {}, (dict,),
-                     "a mapping of tracker parameters")
-    no_unknown(path, f"{where}.tracker", set(tracker), set(TrackerConfig.__dataclass_fields__))
-    _check_grid(path, f"{where}.tracker", tracker, TrackerConfig)
+    tracker = tracker_section(path, f"{where}.tracker", data.get("tracker") or {})
     repeats = expect(path, f"{where}.repeats", data.get("repeats", 1), (int,), "a whole number")
     if repeats < 1:
         raise ConfigError(path, f"{where}.repeats: must be at least 1", f"{where}.repeats")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -76,12 +78,34 @@ def no_unknown(path: Path, section: str, keys: set, known: set[str]) -> None:
                           f"{section}.{extra[0]}" if section else extra[0])
 
 
+def grid_keys(values: dict[str, Any]) -> list[str]:
+    """The keys whose value is a list: a parameter grid."""
+    return sorted(k for k, v in values.items() if isinstance(v, list))
+
+
+def grid_points(values: dict[str, Any]) -> list[dict[str, Any]]:
+    """The cartesian product of the lists among `values`, the other values fixed."""
+    keys = grid_keys(values)
+    fixed = {k: v for k, v in values.items() if k not in keys}
+    return [{**fixed, **dict(zip(keys, combo, strict=True))}
+            for combo in itertools.product(*(values[k] for k in keys))]
+
+
+def check_grid(path: Path, key: str, values: dict[str, Any], build: Callable[..., Any]) -> None:
+    """Every grid point must build: a wrong value fails when the config loads, not mid-run."""
+    for k, v in values.items():
+        if isinstance(v, list) and not v:
+            raise ConfigError(path, f"{key}.{k}: an empty grid", f"{key}.{k}")
+    for point in grid_points(values):
+        try:
+            build(**point)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(path, f"{key}: {exc}", key) from None
+
+
 def tracker_section(path: Path, where: str, value: Any) -> dict[str, Any]:
-    """TrackerConfig fields, checked by building one."""
+    """TrackerConfig fields (a list is a grid), checked by building every point."""
     expect(path, where, value, (dict,), "a mapping of tracker parameters")
     no_unknown(path, where, set(value), TRACKER_KEYS)
-    try:
-        TrackerConfig(**value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(path, f"{where}: {exc}", where) from None
+    check_grid(path, where, value, TrackerConfig)
     return dict(value)

@@ -211,3 +211,23 @@ def test_a_train_sequence_without_gt_is_noted_not_run(shared_data: Path, tmp_pat
     folder = _run(config, tmp_path / "runs", "--executor", "serial")
     assert set(pd.read_csv(folder / "metrics.csv")["sequence"]) == {"TUD-Campus", "COMBINED"}
     assert "ADL-Rundle-6: no gt in a train split, nothing to score" in capsys.readouterr().out
+
+
+def test_a_list_anywhere_in_the_precedence_chain_is_a_grid(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "g.yaml"
+    path.write_text("motion: {simcai: {phi: [30, 60]}}\n"
+                    "datasets: {mot15: {tracker: {max_age: [30, 60]}}}\n"
+                    "experiments:\n  e: {dataset: mot15, motion: [constvel, simcai]}\n"
+                    "  f: {dataset: mot15, motion: simcai, params: {simcai: {phi: 45}}}\n")
+    cfg = load_config(path)
+    names = [v.name for v in variants(cfg, cfg.experiments["e"])]
+    assert names == ["constvel max_age=30", "constvel max_age=60",
+                     "simcai phi=30 max_age=30", "simcai phi=30 max_age=60",
+                     "simcai phi=60 max_age=30", "simcai phi=60 max_age=60"]
+    # an experiment's own value overrides the config's grid: no grid left for phi
+    assert [v.name for v in variants(cfg, cfg.experiments["f"])] == [
+        "simcai max_age=30", "simcai max_age=60"]
+    # commands that run one tracker say where grids belong
+    assert main(["compare", "--dataset", "mot15", "--config", str(path), "--motion",
+                 "simcai", "--data-root", str(tmp_path), "--sequences", "TUD-Campus"]) == 2
+    assert "is a parameter grid; grids expand in harness run --config" in capsys.readouterr().err
