@@ -13,6 +13,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +64,7 @@ class Run:
     ran: int = 0  # units run now (the others were complete already)
 
 
+@lru_cache(maxsize=1)
 def code_hash() -> str:
     """The package's own sources: changed code is a new run, never a resumed one."""
     import roadtrack.datasets
@@ -109,6 +111,7 @@ def plan(config: Config, root: Path, cache_dir: Path | None
         sequences, notes[name] = _sequences(exp, root)
         fps = config.fps(exp.dataset)
         min_score = exp.min_score if exp.min_score is not None else config.min_score(exp.dataset)
+        grid = variants(config, exp)
         for seq_name in sequences:
             seq = load_sequence(exp.dataset, str(root), seq_name, exp.split, fps)
             if seq.gt is None and not seq.det_files():
@@ -120,7 +123,7 @@ def plan(config: Config, root: Path, cache_dir: Path | None
                 continue
             spec = (exp.detections or config.options(exp.dataset).detections
                     or ("public" if seq.det_files() else GT_NOISE))
-            for variant in variants(config, exp):
+            for variant in grid:
                 out = (Path("outputs") / name / slug(variant.name)
                        / f"{seq.benchmark}-{exp.split}" / "roadtrack" / "data" / f"{seq_name}.txt")
                 units.append(Unit(
@@ -143,7 +146,7 @@ def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
         own = [u for u in units if u.experiment == name]
         experiments[name] = {
             "dataset": exp.dataset, "label": exp.label, "split": exp.split,
-            "sequences": sorted({u.sequence for u in own}, key=[u.sequence for u in own].index),
+            "sequences": list(dict.fromkeys(u.sequence for u in own)),
             "seed": exp.seed, "repeats": exp.repeats, "embedder": exp.embedder,
             "variants": {v.name: {"motion": v.motion, "grid": v.grid,
                                   "motion_params": v.motion_params,

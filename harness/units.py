@@ -70,11 +70,19 @@ def is_complete(unit: Unit) -> bool:
 
 def detect_unit(unit: Unit) -> str:
     """Fill the stage cache for a unit's detections (the run's first phase, one per input)."""
+    _detections(unit, None)
+    return unit.key
+
+
+def _detections(unit: Unit, min_score: float | None
+                ) -> tuple[Sequence, Detector, Any, Any, StageResult]:
+    """The unit's sequence and its detections (and features), through the stage cache."""
     seq = _quiet_load(unit)
     cache = StageCache(unit.cache_dir) if unit.cache_dir else None
-    load_detections(seq, _detector(unit.detections, unit.seed, unit.weights), None, cache,
-                    _embedder(unit.embedder) if unit.embedder else None)
-    return unit.key
+    detector = _detector(unit.detections, unit.seed, unit.weights)
+    dets, features, stage = load_detections(
+        seq, detector, min_score, cache, _embedder(unit.embedder) if unit.embedder else None)
+    return seq, detector, dets, features, stage
 
 
 def _check_deterministic(unit: Unit, runs: list[RunResult]) -> None:
@@ -123,11 +131,7 @@ def run_group(group: tuple[Unit, ...]) -> list[dict[str, Any]]:
     unit = group[0]
     if any((u.experiment, u.sequence) != (unit.experiment, unit.sequence) for u in group):
         raise ValueError("a group is the units of one experiment on one sequence")
-    seq = _quiet_load(unit)
-    cache = StageCache(unit.cache_dir) if unit.cache_dir else None
-    detector = _detector(unit.detections, unit.seed, unit.weights)
-    dets, features, stage = load_detections(
-        seq, detector, unit.min_score, cache, _embedder(unit.embedder) if unit.embedder else None)
+    seq, detector, dets, features, stage = _detections(unit, unit.min_score)
     length = seq.info.length
     trackers = [make_tracker(u.motion, u.motion_params, u.tracker_params) for u in group]
     for tracker in trackers:
