@@ -2,7 +2,13 @@
 
 from .boxes import Boxes
 from .motfiles import read_detections, read_gt, read_results, write_results
-from .notices import DataWarning, DuplicateIdWarning, InferredInfoWarning, MissingFramesWarning
+from .notices import (
+    DataWarning,
+    DuplicateIdWarning,
+    InferredInfoWarning,
+    MissingFramesWarning,
+    MissingImagesWarning,
+)
 from .registry import Dataset, dataset_names, get_dataset, resolve_data_root
 from .rules import EvalRules, rules_for
 from .seqinfo import SeqInfo, infer_seqinfo, read_seqinfo
@@ -21,6 +27,7 @@ __all__ = [
     "EvalRules",
     "InferredInfoWarning",
     "MissingFramesWarning",
+    "MissingImagesWarning",
     "SeqInfo",
     "Sequence",
     "SequenceReport",

@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from .boxes import Boxes
+from .folders import sequence_dirs
 from .motfiles import read_detections, read_gt
 from .rules import rules_for
 from .seqinfo import infer_seqinfo, read_seqinfo
@@ -64,7 +65,7 @@ def list_sequences(root: str | Path, benchmark: str, split: str) -> list[str]:
             f"no such folder: expected the {benchmark.upper()} {split} "
             f"sequences as {folder}/<SEQ>/ (MOTChallenge layout)",
         )
-    return sorted(p.name for p in folder.iterdir() if p.is_dir() and not p.name.startswith("."))
+    return [p.name for p in sequence_dirs(folder)]
 
 
 def find_sequence(root: str | Path, benchmark: str, split: str, name: str) -> Path:

@@ -26,6 +26,10 @@ class MissingFramesWarning(DataWarning):
     """A one-line-a-frame file has no line for some frames (treated as frames without gt)."""
 
 
+class MissingImagesWarning(DataWarning):
+    """A sequence has images for only some frames: detectors and embedders saw only those."""
+
+
 def frame_ranges(frames: np.ndarray | list[int], limit: int = 6) -> str:
     """'32-290, 301, 305-307' for a set of frames; long lists are cut, with a count."""
     frames = np.unique(np.asarray(frames, dtype=np.int64))

@@ -1,7 +1,9 @@
 """Datasets by name (mot15, mot16, mot17, mot20, traf) and where the data root is.
 
 Each dataset is a small class; defining a subclass with a `name` registers it, so adding a
-dataset is one class in one module and nothing else to edit.
+dataset is one class in one module and nothing else to edit. `open_folder(benchmark, folder)`
+finds the sequences of a folder a user names directly (the scorer's gt root), through the same
+adapters, so nothing outside datasets/ reads a layout itself.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import ClassVar
 
-from . import mot, traf
+from . import folders, mot, traf
 from .sequence import Sequence, check_split
 from .textio import DataError
 
@@ -23,6 +25,8 @@ class Dataset:
     """A dataset on disk under a data root. Subclasses set `name` (lower case) to register."""
 
     name: ClassVar[str] = ""
+    benchmark: ClassVar[str] = ""  # the rules' name; also its folder in MOTChallenge layout
+    raw_suffix: ClassVar[str | None] = None  # a folder of `<SEQ><suffix>` raw gt files is a split
     needs_data_root: ClassVar[bool] = True  # False: generated, runs without any data root
     _registry: ClassVar[dict[str, type[Dataset]]] = {}
 
@@ -49,6 +53,14 @@ class Dataset:
     ) -> Sequence:
         raise NotImplementedError
 
+    def load_source(self, path: Path) -> Sequence:
+        """One sequence that `open_folder` found: a MOTChallenge sequence folder by default."""
+        return mot.load_sequence(path, self.benchmark, folders.split_of(path))
+
+    def has_sequence(self, root: str | Path, name: str, split: str = "train") -> bool:
+        """Whether `load` finds `name`: one of `sequences`, unless the dataset makes others."""
+        return name in self.sequences(root, split)
+
     def available(self, root: str | Path) -> bool:
         """True if at least one sequence of this dataset is under `root` (never raises)."""
         try:
@@ -67,7 +79,6 @@ class Dataset:
 class MotChallengeDataset(Dataset):
     """A MOTChallenge benchmark in its standard layout."""
 
-    benchmark: ClassVar[str] = ""
     summary: ClassVar[str] = ""
 
     def describe(self) -> str:
@@ -114,6 +125,8 @@ class TRAF(Dataset):
     """TRAF: raw author files under TRAF/raw/ (preferred) or exported to MOTChallenge layout."""
 
     name = "traf"
+    benchmark = traf.BENCHMARK
+    raw_suffix = traf.RAW_SUFFIX
 
     def describe(self) -> str:
         return (
@@ -140,6 +153,9 @@ class TRAF(Dataset):
 
     def _has_split(self, root: str | Path, split: str) -> bool:
         return self._raw(root, split) or mot.split_dir(root, traf.BENCHMARK, split).is_dir()
+
+    def load_source(self, path: Path) -> Sequence:
+        return traf.load_raw(path)[0] if path.is_file() else super().load_source(path)
 
 
 def dataset_names() -> list[str]:
@@ -170,6 +186,26 @@ def get_dataset(name: str) -> Dataset:
     if cls is None:
         raise ValueError(f"unknown dataset {name!r}; known: {', '.join(dataset_names())}")
     return cls()
+
+
+def open_folder(
+    benchmark: str, folder: str | Path, option: str | None = None
+) -> folders.FolderSequences:
+    """The sequences of one split folder (or raw gt folder) in `benchmark`'s formats.
+
+    A folder without any raises a DataError naming the likely fix (`option`, e.g. "--gt-root",
+    is how the caller's user names this folder).
+    """
+    dataset = get_dataset(benchmark)
+    other_raw = {
+        d.benchmark: d.raw_suffix
+        for d in map(get_dataset, dataset_names())
+        if d.raw_suffix and d.name != dataset.name
+    }
+    sources = folders.find_sources(
+        Path(folder), dataset.benchmark, dataset.raw_suffix, other_raw, option
+    )
+    return folders.FolderSequences(dataset.benchmark, Path(folder), sources, dataset.load_source)
 
 
 def resolve_data_root(

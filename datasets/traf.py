@@ -21,6 +21,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .atomic import write_text_atomic
 from .boxes import Boxes
+from .folders import raw_files
 from .notices import DuplicateIdWarning, MissingFramesWarning, frame_ranges
 from .rules import rules_for
 from .seqinfo import SeqInfo, infer_seqinfo
@@ -314,7 +315,7 @@ def list_raw(root: str | Path) -> list[str]:
     if not folder.is_dir():
         expected = f"{folder}/<SEQ>{RAW_SUFFIX}"
         raise DataError(folder, f"no such folder: expected the raw TRAF files as {expected}")
-    return sorted(p.name[: -len(RAW_SUFFIX)] for p in folder.glob(f"*{RAW_SUFFIX}") if p.is_file())
+    return list(raw_files(folder, RAW_SUFFIX))
 
 
 def raw_path(root: str | Path, name: str) -> Path:

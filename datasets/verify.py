@@ -40,10 +40,12 @@ class SequenceReport:
     density_max: int | None = None
     detections: dict[str, int] = field(default_factory=dict)  # det file -> boxes
     images: int = 0  # frames present in img1/ (0: none)
-    problems: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)  # what makes it unusable as it is
+    notices: list[str] = field(default_factory=list)  # guesses and repairs made (DataWarnings)
 
     @property
     def ok(self) -> bool:
+        """No problem; notices are handled deterministically and do not count."""
         return not self.problems
 
 
@@ -104,10 +106,9 @@ def verify_sequence(
         except DataError as exc:
             report.problems.append(str(exc))
     prefix = f"{name}: "  # warnings name their sequence; the report already does
-    problems = [
+    report.notices = [
         str(w.message).removeprefix(prefix) for w in caught if issubclass(w.category, DataWarning)
     ]
-    report.problems[:0] = problems
     for w in caught:  # anything that is not about the data goes on as it came
         if not issubclass(w.category, DataWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -140,7 +141,7 @@ def _cell(value: object, fmt: str = "{}") -> str:
 
 
 def format_reports(reports: list[SequenceReport]) -> str:
-    """An aligned table, one row a sequence, then every problem, one a line."""
+    """An aligned table, one row a sequence, then every problem and notice, one a line."""
     if not reports:
         return "no sequences"
     rows = [
@@ -158,11 +159,13 @@ def format_reports(reports: list[SequenceReport]) -> str:
             "detections": " ".join(f"{k}:{v}" for k, v in r.detections.items()) or "-",
             "images": str(r.images) if r.images else "none",
             "problems": str(len(r.problems)),
+            "notices": str(len(r.notices)),
         }
         for r in reports
     ]
     text = pd.DataFrame(rows).to_string(index=False)
-    problems = [f"  {r.name}: {p}" for r in reports for p in r.problems]
-    if problems:
-        text += "\n\nProblems:\n" + "\n".join(problems)
+    for title, kind in (("Problems", "problems"), ("Notices (handled as described)", "notices")):
+        lines = [f"  {r.name}: {p}" for r in reports for p in getattr(r, kind)]
+        if lines:
+            text += f"\n\n{title}:\n" + "\n".join(lines)
     return text + "\n"

@@ -1,1 +1,2 @@
-"""The harness: CLI, scoring, runs, tables and benchmarks."""
+"""The harness, in the order data flows: detection -> runs (track) -> scoring -> report; the CLI
+and the benchmarks drive them."""

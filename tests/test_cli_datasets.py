@@ -9,7 +9,7 @@ import pytest
 
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.cli import main
-from roadtrack.harness.config import load_config
+from roadtrack.harness.runs.config import load_config
 
 
 def test_list_marks_what_is_under_the_data_root(shared_data: Path, capsys) -> None:
@@ -23,12 +23,20 @@ def test_verify_reports_every_sequence_and_problem(shared_data: Path, tmp_path: 
                                                    capsys) -> None:
     out = tmp_path / "verify.json"
     assert main(["datasets", "verify", "traf", "--data-root", str(shared_data), "--fps", "25",
-                 "--json", str(out)]) == 0
+                 "--json", str(out)]) == 0  # only notices: every repair is deterministic
     text = capsys.readouterr().out
     assert "TRAF53_7" in text and "relabelled 259" in text and "dropped 1 double" in text
     reports = {r["name"]: r for r in json.loads(out.read_text())}
     assert len(reports) == 6 and reports["TRAF53_1"]["fps"] == 25.0
     assert reports["TRAF29"]["frames"] == 3099
+
+
+def test_verify_exits_1_when_a_sequence_has_a_problem(shared_data: Path, capsys) -> None:
+    """MOT17-04's copy here has 8 of its 1050 frames: a detector could not see the others."""
+    assert main(["datasets", "verify", "mot17", "--data-root", str(shared_data),
+                 "--sequences", "MOT17-04-FRCNN"]) == 1
+    out = capsys.readouterr().out
+    assert "img1/ has 8 of 1050 frames" in out and "1 of 1 sequences have problems" in out
 
 
 def test_verify_unknown_dataset_and_missing_root(tmp_path: Path, capsys) -> None:

@@ -53,14 +53,15 @@ def test_bad_files_are_problems_not_crashes(tmp_path: Path) -> None:
     assert baddet.gt_boxes == 2 and baddet.detections == {}
     assert len(baddet.problems) == 1 and "det.txt:2: frame 9 is past" in baddet.problems[0]
 
-    noinfo = by_name["D-noinfo"].problems
-    assert noinfo[0].startswith("no seqinfo.ini; inferred length 3")
-    assert noinfo[1] == "no gt/gt.txt on a train split: cannot be scored here"
+    noinfo = by_name["D-noinfo"]
+    assert noinfo.notices[0].startswith("no seqinfo.ini; inferred length 3")  # handled
+    assert noinfo.problems == ["no gt/gt.txt on a train split: cannot be scored here"]
 
     text = format_reports(reports)
     header = text.splitlines()[0].split()
     assert header[:3] == ["sequence", "split", "frames"] and "problems" in header
     assert "Problems:" in text and "B-badgt:" in text and "D-noinfo: no seqinfo.ini" in text
+    assert text.index("D-noinfo: no seqinfo.ini") > text.index("Notices")
     dicts = reports_to_dicts(reports)
     assert json.loads(json.dumps(dicts))[0]["name"] == "A-good"
 
@@ -85,7 +86,7 @@ def test_verify_real_data(shared_data: Path) -> None:
     assert mot15["TUD-Campus"].ok and mot15["Venice-2"].gt_boxes == 7141
     adl = mot15["ADL-Rundle-6"]
     assert adl.frames == 525 and adl.gt_boxes is None
-    assert any(p.startswith("no seqinfo.ini") for p in adl.problems)
+    assert any(p.startswith("no seqinfo.ini") for p in adl.notices)
     assert "no gt/gt.txt on a train split: cannot be scored here" in adl.problems
 
     mot17 = verify(shared_data, "mot17", sequences=["MOT17-04-FRCNN"])
@@ -93,8 +94,9 @@ def test_verify_real_data(shared_data: Path) -> None:
 
     traf = {r.name: r for r in verify(shared_data, "traf")}
     assert len(traf) == 6
-    assert any("relabelled 259" in p for p in traf["TRAF53_7"].problems)
-    assert any("dropped 1 double annotation" in p for p in traf["TRAF53_1"].problems)
-    assert not any("repeated" in p for p in traf["TRAF53_5"].problems)
+    assert any("relabelled 259" in p for p in traf["TRAF53_7"].notices)
+    assert any("dropped 1 double annotation" in p for p in traf["TRAF53_1"].notices)
+    assert not any("repeated" in p for p in traf["TRAF53_5"].notices)
+    assert all(r.ok for r in traf.values())  # repaired as documented: nothing left unusable
     assert traf["TRAF53_1"].density_max == 31
     assert "TRAF53_7" in format_reports(list(traf.values()))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roadtrack.harness.bench_scaling import fit_exponent
+from roadtrack.harness.bench.scaling import fit_exponent
 from roadtrack.harness.cli import main
 
 
@@ -20,6 +20,7 @@ def test_fit_exponent_recovers_a_power_law() -> None:
     assert np.isnan(fit_exponent([10], [1.0]))
 
 
+@pytest.mark.slow
 def test_demo_runs_without_any_data(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                     capsys) -> None:
     monkeypatch.chdir(tmp_path)  # no ./data here
@@ -48,8 +49,13 @@ def test_synth_preset_in_the_short_form(tmp_path: Path, capsys) -> None:
 def test_bench_scaling_json_schema(tmp_path: Path) -> None:
     out = tmp_path / "scaling.json"
     assert main(["bench", "--scaling", "--motion", "constvel,simcai", "--agents", "10,40",
-                 "--frames", "20", "--repeats", "1", "--json", str(out)]) == 0
+                 "--frames", "20", "--repeats", "1", "--json", str(out), "--no-cache",
+                 "--out", str(tmp_path / "runs"), "--no-progress"]) == 0
     data = json.loads(out.read_text())
+    # planned and run as units of a run, like every other tracking command
+    units = sorted(p.stem for p in (Path(data["run"]) / "units").glob("*.json"))
+    assert units == ["synth__constvel__synth-top-10-f20", "synth__constvel__synth-top-40-f20",
+                     "synth__simcai__synth-top-10-f20", "synth__simcai__synth-top-40-f20"]
     assert len(data["results"]) == 4 and set(data["exponent"]) == {"constvel", "simcai"}
     first = data["results"][0]
     assert {"motion", "agents", "agents_per_frame", "fps", "latency_ms", "stages_ms",

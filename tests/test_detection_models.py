@@ -17,6 +17,7 @@ import pytest
 import torch
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.notices import MissingImagesWarning
 from roadtrack.harness.detection.base import DETECTORS, EMBEDDERS, get_detector, get_embedder
 from roadtrack.harness.detection.embedders import CNNEmbedder, HistEmbedder
 from roadtrack.harness.detection.maskrcnn import KEPT_COCO_CLASSES, MaskRCNN, keep_classes
@@ -118,6 +119,7 @@ def test_registered_and_kept_classes_are_the_agent_classes() -> None:
     assert isinstance(get_detector("maskrcnn", random_init=True), MaskRCNN)
 
 
+@pytest.mark.slow
 def test_dropped_classes_fold_into_background_and_kept_scores_stay() -> None:
     from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
 
@@ -140,6 +142,7 @@ def detected(frames):
     return detector.detect_images([frames[3], frames[4]])
 
 
+@pytest.mark.slow
 def test_maskrcnn_plumbing_on_real_frames(detected, frames) -> None:
     assert len(detected) == 2
     total = 0
@@ -160,6 +163,7 @@ def test_maskrcnn_plumbing_on_real_frames(detected, frames) -> None:
     assert total > 0
 
 
+@pytest.mark.slow
 def test_maskrcnn_sequence_is_deterministic_with_frame_numbers(detected, frames,
                                                                tmp_path) -> None:
     seq = fake_sequence(tmp_path / "img1", frames)
@@ -173,6 +177,7 @@ def test_maskrcnn_sequence_is_deterministic_with_frame_numbers(detected, frames,
         np.testing.assert_allclose(boxes.conf[rows], scores, rtol=0, atol=1e-7)
 
 
+@pytest.mark.slow
 def test_masks_come_separately_with_the_same_boxes(detected, frames) -> None:
     [(xywh, scores, classes, masks)] = MaskRCNN(**SMALL, masks=True).detect_masks([frames[3]])
     assert masks.dtype == bool and masks.shape == (len(xywh), *frames[3].shape[:2])
@@ -269,7 +274,8 @@ def test_embed_sequence_aligns_rows_and_leaves_nan_without_images(frames, tmp_pa
         conf=np.ones(5),
     )
     hist = HistEmbedder()
-    features = hist.embed_sequence(seq, detections)
+    with pytest.warns(MissingImagesWarning, match="1 detection in 1 frame without features"):
+        features = hist.embed_sequence(seq, detections)
     assert features.shape == (5, 256)
     for number in (3, 4):
         rows = detections.frame == number

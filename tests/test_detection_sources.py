@@ -10,6 +10,7 @@ import pytest
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.mot import load_sequence
+from roadtrack.datasets.notices import MissingImagesWarning
 from roadtrack.datasets.rules import rules_for
 from roadtrack.datasets.seqinfo import SeqInfo
 from roadtrack.datasets.sequence import Sequence
@@ -186,6 +187,7 @@ HOG_FRAMES = 3
 HOG_MIN_RECALL = 0.6
 
 
+@pytest.mark.slow
 @needs_hog
 def test_hog_recall_on_real_mot17_frames(shared_data):
     detector = get_detector("hog")
@@ -194,7 +196,8 @@ def test_hog_recall_on_real_mot17_frames(shared_data):
     for name in HOG_SEQUENCES:
         seq = load_sequence(shared_data / "MOT17/train" / name, "MOT17", "train")
         seq.__dict__["images"] = seq.images[:HOG_FRAMES]  # the cached property, cut short
-        dets = detector.detect_sequence(seq)
+        with pytest.warns(MissingImagesWarning, match=f"images for {HOG_FRAMES} of"):
+            dets = detector.detect_sequence(seq)
         assert (dets.cls == 1).all() and (dets.id == -1).all()
         assert (dets.xywh[:, :2] >= 0).all()
         assert (dets.xywh[:, 0] + dets.xywh[:, 2] <= seq.info.width + 1e-6).all()
@@ -219,7 +222,8 @@ def test_hog_input_fingerprint_and_tiny_frames(tmp_path):
     seq = make_sequence(tmp_path, images=2)
     detector = HOGDetector()
     before = detector.input_fingerprint(seq)
-    out = detector.detect_sequence(seq)  # 64x48: smaller than the window, no detections
+    with pytest.warns(MissingImagesWarning, match="images for 2 of 3 frames"):
+        out = detector.detect_sequence(seq)  # 64x48: smaller than the window, no detections
     assert len(out) == 0
     import cv2
 

@@ -36,9 +36,9 @@ import pytest
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.rules import rules_for
-from roadtrack.harness.evaldata import SeqEval, prepare
-from roadtrack.harness.metrics.clear import clear_matches
-from roadtrack.harness.scoring import SequenceInput, load_folder_inputs, score
+from roadtrack.harness.scoring.evaldata import SeqEval, prepare
+from roadtrack.harness.scoring.metrics.clear import clear_matches
+from roadtrack.harness.scoring.score import SequenceInput, load_folder_inputs, score
 
 MM_METRICS = [
     "num_false_positives",
@@ -350,7 +350,7 @@ def test_synthetic_definitions_differ(case):
 @pytest.mark.parametrize("case", list(SYNTHETIC))
 def test_synthetic_expectations_are_trackevals(case):
     pytest.importorskip("trackeval")
-    from roadtrack.harness.reference import summarize_trackeval, trackeval_inputs
+    from roadtrack.harness.scoring.reference import summarize_trackeval, trackeval_inputs
 
     _, _, _, ours_expected, _ = SYNTHETIC[case]
     te = summarize_trackeval(trackeval_inputs([_synthetic(case)], rules_for("MOT15"))[case])

@@ -102,7 +102,7 @@ CASES = [  # n, seed, dt (s), time horizon (s)
     pytest.param(100, 3, DT, 1.0, id="100"),
     pytest.param(100, 4, 1.0, 10.0, id="100-frames"),  # the tracker's units: px/frame, frames
     pytest.param(300, 5, DT, 1.0, id="300"),
-    pytest.param(1000, 6, DT, 1.0, id="1000", marks=pytest.mark.slow),
+    pytest.param(1000, 6, DT, 1.0, id="1000"),  # about 0.1 s: not marked slow
 ]
 
 

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # builds a wheel and a venv: about 3 s
+
 ROOT = Path(__file__).resolve().parents[1]
 CODE_FOLDERS = {"harness": "roadtrack.harness", "trackers": "roadtrack.trackers",
                 "datasets": "roadtrack.datasets"}
@@ -61,6 +63,18 @@ def test_wheel_holds_only_the_roadtrack_namespace(wheel: Path) -> None:
         as_file = "/".join(parts) + ".py"
         as_pkg = "/".join(parts) + "/__init__.py"
         assert as_file in names or as_pkg in names, f"{module} is missing from the wheel"
+    # the demo's config ships with the command that reads it; scripts for other venvs do not
+    assert "roadtrack/harness/cli/demo.yaml" in names
+    assert not [n for n in names if n.endswith("peers.py")]
+
+
+def test_harness_top_level_is_only_subpackages() -> None:
+    """The tree shows the flow: no flat modules beside the subpackages, each one documented."""
+    harness = ROOT / "harness"
+    assert sorted(p.name for p in harness.glob("*.py")) == ["__init__.py"]
+    for package in sorted(p.parent for p in harness.rglob("__init__.py")):
+        text = (package / "__init__.py").read_text()
+        assert text.startswith('"""') and len(text.split("\n")[0]) > 10, package
 
 
 def test_fresh_venv_imports_every_module_from_the_wheel(wheel: Path, tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from roadtrack.datasets.boxes import Boxes
-from roadtrack.harness.plots import (
+from roadtrack.harness.report.plots import (
     METRICS,
     fps_figure,
     metrics_figure,
@@ -18,15 +18,9 @@ from roadtrack.harness.plots import (
     scaling_figure,
     write_plots,
 )
-from roadtrack.harness.render import id_colour, render_tracks
-
-TIMING_COLUMNS = (
-    "experiment dataset split variant motion sequence frames detections agents_per_frame fps "
-    "tracker_s predict_ms cost_ms assignment_ms update_ms latency_median_ms latency_p95_ms "
-    "repeats"
-).split()
-SCORES = ("HOTA DetA AssA LocA MOTA MOTP IDF1 IDP IDR MT PT ML FP FN IDSW Frag GT_Dets GT_IDs "
-          "MOTA_noFP").split()
+from roadtrack.harness.report.render import id_colour, render_tracks
+from roadtrack.harness.runs.collect import TIMING_COLUMNS  # checked against the docs elsewhere
+from roadtrack.harness.scoring.score import COLUMNS as SCORES
 
 
 def _timing(experiment: str, dataset: str, variant: str, seq: str, agents: float, fps: float
@@ -43,7 +37,7 @@ def timings() -> pd.DataFrame:
             for v, k in (("constvel", 1.0), ("simcai phi=30", 0.5), ("simcai phi=60", 0.4))
             for s, a, f in (("TRAF29", 12.0, 3000.0 * k), ("TRAF30", 40.0, 900.0 * k))]
     rows.append(_timing("mot", "mot17", "constvel", "MOT17-02", 30.0, 1500.0))
-    return pd.DataFrame(rows, columns=TIMING_COLUMNS)
+    return pd.DataFrame(rows, columns=list(TIMING_COLUMNS))
 
 
 def _score(experiment: str, variant: str, sequence: str, mota: float, idf1: float,
@@ -90,7 +84,8 @@ def test_write_plots_is_byte_deterministic(metrics, timings, tmp_path) -> None:
 
 def test_write_plots_empty_inputs_write_nothing(tmp_path) -> None:
     folder = tmp_path / "plots"
-    assert write_plots(pd.DataFrame(), pd.DataFrame(columns=TIMING_COLUMNS), folder) == []
+    assert write_plots(pd.DataFrame(), pd.DataFrame(columns=list(TIMING_COLUMNS)),
+                       folder) == []
     assert not folder.exists()
 
 
@@ -182,10 +177,21 @@ def _boxes(rows: list[tuple[int, int, float, float, float, float]]) -> Boxes:
                                  xywh=a[:, 2:6], conf=np.ones(len(a)))
 
 
-def test_id_colours_are_fixed_and_distinct() -> None:
-    assert id_colour(7) == id_colour(7)
-    colours = {id_colour(i) for i in range(1, 50)}
-    assert len(colours) == 49
+# BGR of HSV(hue = id * 0.618034 mod 1, saturation 0.85, value 0.95), worked out from the HSV
+# sector formulas (v = 0.95 -> 242, v (1 - s) -> 36), not with the code's colorsys: the colour is
+# a fixed function of the id, the same in every process and on every machine.
+ID_COLOURS = {0: (36, 36, 242), 1: (242, 96, 36), 3: (217, 36, 242), 7: (36, 242, 45),
+              1000: (36, 78, 242)}
+
+
+def test_id_colours_are_a_fixed_function_of_the_id_and_distinct() -> None:
+    assert {i: id_colour(i) for i in ID_COLOURS} == ID_COLOURS
+    assert id_colour(np.int64(7)) == ID_COLOURS[7]  # Boxes hand out numpy integers
+    colours = [id_colour(i) for i in range(1, 50)]
+    assert len(set(colours)) == 49
+    assert all(max(c) == 242 and min(c) == 36 for c in colours)  # bright, saturated
+    for a, b in zip(colours[:-1], colours[1:], strict=True):  # consecutive: far apart
+        assert max(abs(x - y) for x, y in zip(a, b, strict=True)) > 150, (a, b)
 
 
 def test_rendered_box_borders_have_their_ids_colour(tmp_path) -> None:

@@ -11,9 +11,9 @@ import pytest
 
 from roadtrack.datasets.motfiles import read_results
 from roadtrack.harness.cli import main
-from roadtrack.harness.config import load_config
-from roadtrack.harness.plan import variants
-from roadtrack.harness.scoring import COLUMNS
+from roadtrack.harness.runs.config import load_config
+from roadtrack.harness.runs.experiments import variants
+from roadtrack.harness.scoring.score import COLUMNS
 
 CONFIG = """
 data_root: {root}
@@ -113,6 +113,7 @@ def test_run_folder_contents_and_scores_match_harness_score(config: Path, tmp_pa
     assert "KITTI-16 not under the data root" in out and "submission" in out
 
 
+@pytest.mark.slow
 def test_executors_give_identical_results(config: Path, tmp_path: Path) -> None:
     serial = _run(config, tmp_path / "serial", "--executor", "serial")
     process = _run(config, tmp_path / "process", "--executor", "process", "--workers", "2")
@@ -121,13 +122,19 @@ def test_executors_give_identical_results(config: Path, tmp_path: Path) -> None:
         assert path.read_bytes() == (process / path.relative_to(serial)).read_bytes()
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_results(config: Path, tmp_path: Path) -> None:
     pytest.importorskip("dask.distributed")
     serial = _run(config, tmp_path / "serial", "--executor", "serial")
     dask = _run(config, tmp_path / "dask", "--executor", "dask", "--workers", "2")
     pd.testing.assert_frame_equal(_accuracy(serial), _accuracy(dask))
+    outputs = sorted((serial / "outputs").rglob("*.txt"))
+    assert outputs
+    for path in outputs:
+        assert path.read_bytes() == (dask / path.relative_to(serial)).read_bytes()
 
 
+@pytest.mark.slow
 def test_resume_runs_only_what_is_missing(config: Path, tmp_path: Path, capsys) -> None:
     folder = _run(config, tmp_path / "runs", "--executor", "serial")
     first = _accuracy(folder)
@@ -196,10 +203,14 @@ def test_render_draws_frames_of_a_run(shared_data: Path, tmp_path: Path) -> None
                  "--executor", "serial", "--no-progress", "--json", str(out_json)]) == 0
     run = json.loads(out_json.read_text())["run"]
     frames = tmp_path / "frames"
-    assert main(["render", run, "--sequence", "MOT17-09-FRCNN", "--out", str(frames)]) == 0
+    assert main(["render", run, "--sequences", "MOT17-09-FRCNN", "--out", str(frames)]) == 0
     images = sorted((shared_data / "MOT17/train/MOT17-09-FRCNN/img1").glob("*.jpg"))
-    assert sorted(p.name for p in frames.glob("*.png")) == [f"{p.stem}.png" for p in images]
-    assert main(["render", run, "--sequence", "nope"]) == 2
+    drawn = sorted(p.name for p in (frames / "MOT17-09-FRCNN").glob("*.png"))
+    assert drawn == [f"{p.stem}.png" for p in images]
+    # --sequences as everywhere else: a bad name anywhere in the list, nothing drawn
+    assert main(["render", run, "--sequences", "MOT17-09-FRCNN,nope", "--out",
+                 str(tmp_path / "none")]) == 2
+    assert not (tmp_path / "none").exists()
 
 
 def test_a_train_sequence_without_gt_is_noted_not_run(shared_data: Path, tmp_path: Path,
@@ -213,7 +224,8 @@ def test_a_train_sequence_without_gt_is_noted_not_run(shared_data: Path, tmp_pat
     assert "ADL-Rundle-6: no gt in a train split, nothing to score" in capsys.readouterr().out
 
 
-def test_a_list_anywhere_in_the_precedence_chain_is_a_grid(tmp_path: Path, capsys) -> None:
+def test_a_list_anywhere_in_the_precedence_chain_is_a_grid(shared_data: Path, tmp_path: Path,
+                                                           capsys) -> None:
     path = tmp_path / "g.yaml"
     path.write_text("motion: {simcai: {phi: [30, 60]}}\n"
                     "datasets: {mot15: {tracker: {max_age: [30, 60]}}}\n"
@@ -227,7 +239,10 @@ def test_a_list_anywhere_in_the_precedence_chain_is_a_grid(tmp_path: Path, capsy
     # an experiment's own value overrides the config's grid: no grid left for phi
     assert [v.name for v in variants(cfg, cfg.experiments["f"])] == [
         "simcai max_age=30", "simcai max_age=60"]
-    # commands that run one tracker say where grids belong
+    # every tracking command plans the same way: compare's short form takes the config's grid
     assert main(["compare", "--dataset", "mot15", "--config", str(path), "--motion",
-                 "simcai", "--data-root", str(tmp_path), "--sequences", "TUD-Campus"]) == 2
-    assert "is a parameter grid; grids expand in harness run --config" in capsys.readouterr().err
+                 "constvel,simcai", "--data-root", str(shared_data), "--sequences", "TUD-Campus",
+                 "--detections", "public:det_frcnn.txt", "--executor", "serial",
+                 "--no-progress", "--out", str(tmp_path / "runs")]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in names) and "6 of 6 units run now" in out

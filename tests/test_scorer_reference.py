@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from roadtrack.datasets.rules import rules_for
-from roadtrack.harness.demo import synthetic_sequence
-from roadtrack.harness.scoring import load_folder_inputs, score
+from roadtrack.harness.scoring.score import load_folder_inputs, score
+from tests.tie_sequences import synthetic_sequence
 
 # Official MOTChallenge devkit results for the CEM tracker (motmetrics' test data).
 DEVKIT_CEM = {
@@ -28,7 +28,7 @@ def reference():
     if os.environ.get("CI", "").lower() == "true":
         import trackeval  # noqa: F401 - on CI the test extra must be there
     pytest.importorskip("trackeval")
-    from roadtrack.harness import reference
+    from roadtrack.harness.scoring import reference
 
     return reference
 
@@ -78,6 +78,7 @@ def test_cem_identical_to_trackeval(shared_data: Path, reference) -> None:
                              shared_data / "reference/CEM", list(DEVKIT_CEM))
 
 
+@pytest.mark.slow
 def test_lif_t_mot17_identical_to_trackeval(shared_data: Path, reference) -> None:
     """Seven MOT17 sequences with distractor preprocessing, every metric, and the combination."""
     ours = _assert_folder_identical(reference, "MOT17", shared_data / "MOT17/train",
@@ -111,9 +112,8 @@ def test_own_tracker_outputs_identical_to_trackeval(shared_data: Path, reference
                                                     motion: str) -> None:
     """What the project's own tracker writes is scored exactly as TrackEval scores it."""
     from roadtrack.datasets import get_dataset
-    from roadtrack.harness.experiment import make_tracker
-    from roadtrack.harness.runner import run_sequence
-    from roadtrack.harness.scoring import SequenceInput
+    from roadtrack.harness.runs.track import make_tracker, track_sequence
+    from roadtrack.harness.scoring.score import SequenceInput
 
     inputs = []
     for name in ("MOT17-09-FRCNN", "MOT17-11-FRCNN"):
@@ -121,7 +121,7 @@ def test_own_tracker_outputs_identical_to_trackeval(shared_data: Path, reference
                                  shared_data / "reference/Lif_T", [name]).sequences[0]
         dets = get_dataset("mot17").load(shared_data, name).detections()
         dets = dets.select(dets.conf > 0.1)
-        run = run_sequence(make_tracker(motion), name, dets, seq.length)
+        run = track_sequence(make_tracker(motion), name, dets, seq.length)
         inputs.append(SequenceInput(name, seq.gt, run.outputs, seq.length))
     rules = rules_for("MOT17")
     ours = score(inputs, rules)

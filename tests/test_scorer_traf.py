@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import warnings
 from dataclasses import replace
@@ -15,7 +16,7 @@ from roadtrack.datasets.motfiles import write_results
 from roadtrack.datasets.rules import rules_for
 from roadtrack.datasets.traf import load_raw
 from roadtrack.harness.cli import main
-from roadtrack.harness.scoring import SequenceInput, load_folder_inputs, score
+from roadtrack.harness.scoring.score import SequenceInput, load_folder_inputs, score
 
 
 def _noisy(gt: Boxes, seed: int) -> Boxes:
@@ -43,11 +44,12 @@ def traf_inputs(shared_data: Path) -> list[SequenceInput]:
     return out
 
 
+@pytest.mark.slow
 def test_traf_identical_to_trackeval(traf_inputs: list[SequenceInput]) -> None:
     if os.environ.get("CI", "").lower() == "true":
         import trackeval  # noqa: F401
     pytest.importorskip("trackeval")
-    from roadtrack.harness.reference import summarize_trackeval, trackeval_inputs
+    from roadtrack.harness.scoring.reference import summarize_trackeval, trackeval_inputs
 
     rules = rules_for("TRAF")
     ours = score(traf_inputs, rules)
@@ -76,3 +78,6 @@ def test_score_traf_raw_gt_folder_from_cli(shared_data: Path, tmp_path: Path,
     raw_boxes = sum(int(line.split(",")[1]) for line in
                     (shared_data / "TRAF/raw/TRAF53_7_gt.txt").read_text().splitlines())
     assert len(seq.gt) == raw_boxes
+    scored = json.loads((tmp_path / "s.json").read_text())["sequences"]
+    assert sorted(scored) == ["TRAF53_1", "TRAF53_7"]
+    assert scored["TRAF53_7"]["GT_Dets"] == raw_boxes  # the CLI scored the relabelled gt too

@@ -10,11 +10,11 @@ import pytest
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.rules import rules_for
-from roadtrack.harness.demo import synthetic_sequence
-from roadtrack.harness.evaldata import frame_offsets, prepare
-from roadtrack.harness.scoring import score
-from roadtrack.harness.similarity import pair_ious
-from roadtrack.harness.sums import framewise_totals
+from roadtrack.harness.scoring.evaldata import frame_offsets, prepare
+from roadtrack.harness.scoring.score import score
+from roadtrack.harness.scoring.similarity import pair_ious
+from roadtrack.harness.scoring.sums import framewise_totals
+from tests.tie_sequences import synthetic_sequence
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +22,7 @@ def reference():
     if os.environ.get("CI", "").lower() == "true":
         import trackeval  # noqa: F401
     pytest.importorskip("trackeval")
-    from roadtrack.harness import reference
+    from roadtrack.harness.scoring import reference
 
     return reference
 
@@ -59,7 +59,7 @@ def test_framewise_totals_kernel_matches_sequential_python() -> None:
     fast = framewise_totals(values, offsets, use_numba=True)
     slow = framewise_totals(values, offsets, use_numba=False)
     assert np.array_equal(fast, slow)
-    # and this is not numpy's pairwise sum, which rounds differently on such data
+    # and this is frame by frame, in order, not numpy's pairwise sum
     manual = 0.0
     for a, b in zip(offsets[:-1], offsets[1:], strict=True):
         s = 0.0
@@ -67,6 +67,7 @@ def test_framewise_totals_kernel_matches_sequential_python() -> None:
             s += v
         manual += s
     assert fast[0] == manual
+    assert manual != values[0].sum()  # which rounds differently here: the check can tell them apart
 
 
 def _sequence_with(seq, **changes):
@@ -116,7 +117,7 @@ def test_distractor_preprocessing_removes_matched_tracker_boxes() -> None:
         frame=np.array([1, 1]), id=np.array([1, 2]),
         xywh=np.array([[0, 0, 10, 20], [51, 0, 10, 20]], float), conf=np.ones(2),
     )
-    from roadtrack.harness.scoring import SequenceInput
+    from roadtrack.harness.scoring.score import SequenceInput
 
     mot17 = score([SequenceInput("S", gt, trk, 1)], rules_for("MOT17")).sequences["S"]
     mot15 = score([SequenceInput("S", gt, trk, 1)], rules_for("MOT15")).sequences["S"]

@@ -14,7 +14,7 @@ from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.registry import get_dataset
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.cli import main
-from roadtrack.harness.submission import write_submission
+from roadtrack.harness.runs.submission import write_submission
 
 SEQINFO = ("[Sequence]\nname=KITTI-16\nimDir=img1\nframeRate=10\nseqLength=209\n"
            "imWidth=1224\nimHeight=370\nimExt=.png\n")

@@ -14,24 +14,19 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from roadtrack.harness import paper_values
-from roadtrack.harness.tables import (
+from roadtrack.harness.report import paper_values
+from roadtrack.harness.report.tables import (
     METRICS,
     TABLE_EXPERIMENTS_HINT,
     PaperTable,
     build_table,
     write_table,
 )
-from tests.conftest import require_shared
+from roadtrack.harness.runs.collect import METRIC_COLUMNS  # checked against the docs elsewhere
+from tests.conftest import SHARED_DOCS, require_shared
 
-PAPER_TEX = Path(__file__).resolve().parents[2] / "shared/docs/roadtrack-paper.tex"
+PAPER_TEX = SHARED_DOCS / "roadtrack-paper.tex"
 
-# metrics.csv's columns, in order (docs/experiments.md, "metrics.csv").
-METRICS_CSV_COLUMNS = [
-    "experiment", "label", "dataset", "split", "variant", "motion", "params", "detections",
-    "sequence", "HOTA", "DetA", "AssA", "LocA", "MOTA", "MOTP", "IDF1", "IDP", "IDR", "MT", "PT",
-    "ML", "FP", "FN", "IDSW", "Frag", "GT_Dets", "GT_IDs", "MOTA_noFP", "FPS", "agents_per_frame",
-]
 EXPERIMENTS = {
     "traf": {"label": "TRAF", "dataset": "traf", "split": "train",
              "detections": "gt-noise maskrcnn-like seed 0"},
@@ -46,7 +41,7 @@ DEFAULT_SCORES = {
     "HOTA": 50.0, "DetA": 50.0, "AssA": 50.0, "LocA": 80.0, "MOTA": 40.0, "MOTP": 70.0,
     "IDF1": 55.0, "IDP": 60.0, "IDR": 50.0, "MT": 10, "PT": 20, "ML": 10, "FP": 500, "FN": 1000,
     "IDSW": 50, "Frag": 60, "GT_Dets": 4000, "GT_IDs": 40, "MOTA_noFP": 60.0, "FPS": 200.0,
-    "agents_per_frame": 12.0,
+    "agents_per_frame": 12.0, "FPS_floor": 210.0,
 }
 MOTIONS = {"simcai": "{}", "constvel": "{}", "socialforce": "{}", "rvo": "{}"}
 
@@ -62,7 +57,9 @@ def metrics_row(experiment: str, variant: str, sequence: str, **scores: float) -
 
 def make_metrics(rows: list[dict]) -> pd.DataFrame:
     """Rows in metrics.csv's column order, through a CSV round trip as the runner reads it."""
-    frame = pd.DataFrame(rows, columns=METRICS_CSV_COLUMNS)
+    unknown = {key for row in rows for key in row} - set(METRIC_COLUMNS)
+    assert not unknown, f"not metrics.csv columns (a renamed column?): {sorted(unknown)}"
+    frame = pd.DataFrame(rows, columns=list(METRIC_COLUMNS))
     return pd.read_csv(io.StringIO(frame.to_csv(index=False)))
 
 

@@ -160,13 +160,13 @@ def test_appearance_term_decides_between_equal_overlaps() -> None:
 
 def test_numba_and_numpy_trackers_agree_on_real_detections(shared_data) -> None:
     from roadtrack.datasets import get_dataset
-    from roadtrack.harness.runner import run_sequence
+    from roadtrack.harness.runs.track import track_sequence
 
     seq = get_dataset("mot15").load(shared_data, "TUD-Stadtmitte")
     dets = seq.detections("det.txt")
     trackers = [RoadTrack(get_motion_model("constvel"), use_numba=flag, high_score=10,
                           iou_buffer=0.1, fuse_score=True) for flag in (True, False)]
-    runs = [run_sequence(t, seq.name, dets, seq.info.length) for t in trackers]
+    runs = [track_sequence(t, seq.name, dets, seq.info.length) for t in trackers]
     assert np.array_equal(runs[0].outputs.id, runs[1].outputs.id)
     np.testing.assert_allclose(runs[0].outputs.xywh, runs[1].outputs.xywh, atol=1e-9)
     assert len(runs[0].outputs) > 500

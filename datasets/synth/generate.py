@@ -32,6 +32,9 @@ BENCHMARK = "SYNTH"
 RULES: EvalRules = rules_for("SYNTH")
 BOX_DECIMALS, VIS_DECIMALS = 2, 3
 _SEED_SUFFIX = re.compile(r"^(?P<base>.+)-seed(?P<seed>\d+)$")
+# Any density by name (the scaling benchmark's scenes): synth-<view>-<agents>-f<frames>.
+_DENSITY_NAME = re.compile(r"^synth-(?P<view>front|top)-(?P<agents>\d+)-f(?P<frames>\d+)$")
+DENSITY_NAME_FORM = "synth-<front|top>-<agents>-f<frames>[-seedN]"
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,26 @@ def parse_name(name: str) -> tuple[str, int]:
     if match and match["base"] in PRESETS:
         return match["base"], int(match["seed"])
     return name, 0
+
+
+def density_name(agents: int, frames: int, view: str, seed: int = 0) -> str:
+    """The sequence name `spec_for_name` reads back as `make_scene(agents, frames, seed, view)`."""
+    base = f"synth-{view}-{int(agents)}-f{int(frames)}"
+    return base if seed == 0 else f"{base}-seed{int(seed)}"
+
+
+def spec_for_name(name: str) -> SceneSpec | None:
+    """A preset name, or a density name (`DENSITY_NAME_FORM`), either with an optional
+    `-seedN`; None for any other name."""
+    match = _SEED_SUFFIX.match(name)
+    base, seed = (match["base"], int(match["seed"])) if match else (name, 0)
+    if base in PRESETS:
+        return preset(base, seed=seed)
+    density = _DENSITY_NAME.match(base)
+    if density is None or int(density["agents"]) < 1 or int(density["frames"]) < 1:
+        return None
+    spec = scene_spec(int(density["agents"]), int(density["frames"]), seed, density["view"])
+    return replace(spec, name=base)
 
 
 def _readonly(*arrays: np.ndarray) -> None:
@@ -124,6 +147,13 @@ def make_scene(agents: int, frames: int = 300, seed: int = 0, view: str | None =
                **overrides: object) -> SynthScene:
     """A scene at any target density: `agents` per frame in view (10, 30, ... 3000)."""
     return generate(scene_spec(agents, frames, seed, view, **overrides))
+
+
+@lru_cache(maxsize=8)
+def cached_spec(spec: SceneSpec) -> SynthScene:
+    """A scene generated once per process (datasets are loaded several times a run). The
+    arrays are read-only, so callers cannot change what the next caller gets."""
+    return generate(spec)
 
 
 @lru_cache(maxsize=8)

@@ -1,3 +1,3 @@
 """Detection and appearance stage: detector and embedder registries, content-addressed cache."""
 
-from . import embedders, gtnoise, hog, maskrcnn, public  # noqa: F401 (registers)
+from roadtrack.harness.detection import embedders, gtnoise, hog, maskrcnn, public  # noqa: F401 (registers)

@@ -6,6 +6,8 @@ model, say) or an embedder in one file, by subclassing with a `name`.
   `detect_images` (a batch of BGR uint8 frames) and inherit the frame loop.
 - `Embedder.embed(image, boxes) -> (k, d)` L2-normalised appearance vectors of the boxes in one
   frame; `embed_sequence` loops over the frames.
+- A sequence with images for only some frames (the MOT17 copy here has 4 to 8 a sequence) is
+  run on those, with a MissingImagesWarning that says how many frames went unseen.
 - `fingerprint()` returns every parameter that changes the output (and the weights file's
   hash): it goes into the cache key, so changing any of them recomputes.
 """
@@ -13,6 +15,7 @@ model, say) or an embedder in one file, by subclassing with a `name`.
 from __future__ import annotations
 
 import inspect
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Sequence as Seq
 from typing import Any, ClassVar
@@ -20,6 +23,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.notices import MissingImagesWarning
 from roadtrack.datasets.sequence import Sequence
 
 DETECTORS: dict[str, type[Detector]] = {}
@@ -37,6 +41,29 @@ def frame_number(path) -> int:
         return int(path.stem)
     except ValueError:
         raise ValueError(f"{path}: image names must be frame numbers (000001.jpg)") from None
+
+
+def image_coverage(seq: Sequence) -> tuple[int, int | None]:
+    """(frames of the sequence that have an image, its length); length None for a bare stand-in
+    without meta data (then every image counts)."""
+    frames = {frame_number(p) for p in seq.images}
+    info = getattr(seq, "info", None)
+    if info is None:
+        return len(frames), None
+    return sum(1 <= f <= info.length for f in frames), int(info.length)
+
+
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}" if n == 1 else f"{n} {what}s"
+
+
+def warn_partial_images(seq: Sequence, who: str, missed: str) -> None:
+    """Say, naming the sequence, that images exist for only some of its frames."""
+    have, length = image_coverage(seq)
+    of = "" if length is None else f" of {length}"
+    warnings.warn(MissingImagesWarning(
+        f"{seq.name}: images for {have}{of} frames; the {who} saw only those, {missed}"
+    ), stacklevel=3)
 
 
 class Detector(ABC):
@@ -78,6 +105,10 @@ class Detector(ABC):
                 boxes.append(np.asarray(b, np.float64).reshape(-1, 4))
                 scores.append(np.asarray(s, np.float64))
                 classes.append(np.asarray(c, np.int64))
+        have, length = image_coverage(seq)
+        if length is not None and have < length:
+            warn_partial_images(seq, f"detector {self.name!r}",
+                                f"{_count(length - have, 'frame')} without detections")
         n = sum(len(f) for f in frames)
         return Boxes.sorted_by_frame(
             frame=np.concatenate(frames), id=np.full(n, -1, np.int64), xywh=np.vstack(boxes),
@@ -117,6 +148,12 @@ class Embedder(ABC):
             if out is None:
                 out = np.full((len(detections), features.shape[1]), np.nan, np.float32)
             out[a:b] = features
+        blind = ~np.isin(detections.frame, list(by_frame))
+        if blind.any():
+            frames = len(np.unique(detections.frame[blind]))
+            warn_partial_images(seq, f"embedder {self.name!r}",
+                                f"{_count(int(blind.sum()), 'detection')} in "
+                                f"{_count(frames, 'frame')} without features (NaN)")
         return np.zeros((len(detections), 0), np.float32) if out is None else out
 
 

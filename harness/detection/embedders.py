@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from .base import Embedder
-from .maskrcnn import resolve_device, seeded_model
-from .weights import file_sha256, load_into, resolve_weights
+from roadtrack.harness.detection.base import Embedder
+from roadtrack.harness.detection.maskrcnn import resolve_device, seeded_model
+from roadtrack.harness.detection.weights import file_sha256, load_into, resolve_weights
 
 CROP_HW = (128, 64)
 IMAGENET_MEAN = (0.485, 0.456, 0.406)

@@ -61,8 +61,7 @@ import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.sequence import Sequence
-
-from .base import Detector
+from roadtrack.harness.detection.base import Detector
 
 PRESETS: dict[str, dict[str, float]] = {
     "maskrcnn-like": {

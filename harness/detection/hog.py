@@ -48,9 +48,8 @@ from typing import Any
 import numpy as np
 
 from roadtrack.datasets.sequence import Sequence
-
-from .base import Detector
-from .public import check_iou, nms_keep, sha256_file
+from roadtrack.harness.detection.base import Detector
+from roadtrack.harness.detection.public import check_iou, nms_keep, sha256_file
 
 COCO_PERSON = 1
 WINDOW = (64, 128)  # the default people detector's window, width x height

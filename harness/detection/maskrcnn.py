@@ -30,10 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from roadtrack.harness.detection.base import Detector
+from roadtrack.harness.detection.weights import file_sha256, load_into, resolve_weights
 from roadtrack.trackers.agents import COCO_TO_AGENT
-
-from .base import Detector
-from .weights import file_sha256, load_into, resolve_weights
 
 KEPT_COCO_CLASSES: tuple[int, ...] = tuple(sorted(COCO_TO_AGENT))
 WEIGHTS_URL = "https://download.pytorch.org/models/maskrcnn_resnet50_fpn_v2_coco-73cbd019.pth"

@@ -22,8 +22,7 @@ import numpy as np
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.datasets.textio import DataError
-
-from .base import Detector
+from roadtrack.harness.detection.base import Detector
 
 
 def sha256_file(path) -> str:

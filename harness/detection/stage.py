@@ -9,6 +9,7 @@ the source's fingerprint (its name, every parameter, its weights file's hash).
 from __future__ import annotations
 
 import hashlib
+import inspect
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -17,9 +18,16 @@ import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.sequence import Sequence
-
-from .base import DETECTORS, Detector, Embedder, get_detector, get_embedder
-from .cache import StageCache, key_hash
+from roadtrack.harness.detection.base import (
+    DETECTORS,
+    Detector,
+    Embedder,
+    get_detector,
+    get_embedder,
+    image_coverage,
+    warn_partial_images,
+)
+from roadtrack.harness.detection.cache import StageCache, key_hash
 
 # What the text after the colon means, per source.
 SPEC_ARGUMENT = {"public": "file", "gt-noise": "preset"}
@@ -91,6 +99,12 @@ def detect(seq: Sequence, detector: Detector, cache: StageCache | None) -> Stage
     arrays, reused = cache.get_or_compute(
         "detections", key, lambda: _to_arrays(detector.detect_sequence(seq)))
     seconds = 0.0 if reused else time.perf_counter() - start
+    if reused and detector.needs_images:
+        # the computing pass warned; a reused entry has the same blind frames, so say it again
+        have, length = image_coverage(seq)
+        if length is not None and have < length:
+            warn_partial_images(seq, f"detector {detector.name!r} (cached)",
+                                f"{length - have} frame(s) without detections")
     return StageResult(_from_arrays(arrays), reused, seconds, key)
 
 
@@ -103,6 +117,10 @@ def embed(seq: Sequence, detections: StageResult, embedder: Embedder,
     arrays, reused = cache.get_or_compute(
         "features", key,
         lambda: {"features": embedder.embed_sequence(seq, detections.detections)})
+    blind = int(np.isnan(arrays["features"]).any(axis=1).sum()) if arrays["features"].size else 0
+    if reused and blind:
+        warn_partial_images(seq, f"embedder {embedder.name!r} (cached)",
+                            f"{blind} detection(s) without features (NaN)")
     return arrays["features"], reused
 
 
@@ -110,3 +128,38 @@ def make_embedder(name: str, weights: str | None = None, **params: Any) -> Embed
     if weights is not None:
         params["weights"] = weights
     return get_embedder(name, **params)
+
+
+GT_NOISE = "gt-noise"
+
+
+def default_detections(seq: Sequence) -> str:
+    """Public detections where the dataset has them, else simulated from gt (TRAF, synth)."""
+    return "public" if seq.det_files() else GT_NOISE
+
+
+def detector_for(spec: str, seed: int = 0, weights: str | None = None) -> Detector:
+    """The source `spec` names, seeded where it takes a seed."""
+    name, _ = parse_spec(spec)
+    accepts = inspect.signature(DETECTORS[name]).parameters
+    return make_detector(spec, weights=weights, **({"seed": seed} if "seed" in accepts else {}))
+
+
+def caption(detector: Detector) -> str:
+    """How a table names its detections, e.g. 'gt-noise maskrcnn-like seed 0'."""
+    describe = getattr(detector, "describe", None)
+    return describe() if describe else detector.name
+
+
+def load_detections(seq: Sequence, detector: Detector, min_score: float | None,
+                    cache: StageCache | None = None, embedder: Embedder | None = None
+                    ) -> tuple[Boxes, np.ndarray | None, StageResult]:
+    """Detections (and appearance features) of one sequence, through the stage cache."""
+    result = detect(seq, detector, cache)
+    boxes = result.detections
+    features = embed(seq, result, embedder, cache)[0] if embedder is not None else None
+    if min_score is not None:
+        keep = boxes.conf >= min_score
+        boxes = boxes.select(keep)
+        features = None if features is None else features[keep]
+    return boxes, features, result

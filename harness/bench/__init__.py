@@ -1,0 +1,1 @@
+"""Benchmarks: the scorer against TrackEval, tracker cost against density, the detection stage."""

@@ -1,0 +1,66 @@
+"""`harness`: the command line, one module per command; shared flags live in `options`.
+
+Exit codes: 0 success, 2 bad input (message on stderr, nothing half-written), 1 a check failed
+(`regress` out of bounds, `datasets verify` found problems). Command modules import their
+heavy dependencies inside the command, so the thread variables of tracking commands are set
+before numpy loads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import warnings
+from collections.abc import Sequence as Seq
+
+EXIT_BAD_INPUT = 2
+# Modules in the order `harness --help` lists their commands.
+COMMAND_MODULES = ("datasets", "score", "run", "detect", "bench", "demo", "table", "regress",
+                   "render")
+TRACKING_COMMANDS = ("run", "compare", "bench", "demo", "table", "regress")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="harness",
+        description="RoadTrack harness: datasets, tracking runs, devkit-exact scoring, benchmarks.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="<command>")
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").add(sub)
+    return parser
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("roadtrack")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def main(argv: Seq[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command in TRACKING_COMMANDS:
+        from roadtrack.harness.runs.threads import set_thread_variables
+
+        set_thread_variables()  # workers inherit them; timed passes also pin_threads()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning  # restored when the block ends
+            return args.func(args)
+    except ValueError as exc:  # DataError and ConfigError are ValueErrors
+        print(f"harness {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

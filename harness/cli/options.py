@@ -1,0 +1,113 @@
+"""The flags commands share: one name and one meaning per concept, defined once here.
+
+Every flag defaults to None (or False) so a command can tell what the user gave, and a flag
+given where it cannot apply is an error (`refuse`), never silently dropped.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+DEFAULT_RUNS = "results/runs"
+
+
+def csv_list(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def key_values(text: str) -> dict[str, Any]:
+    """'a=1,b=x' -> {'a': 1, 'b': 'x'} (values read as YAML scalars)."""
+    import yaml
+
+    out = {}
+    for item in csv_list(text):
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
+
+
+def given(args: argparse.Namespace, dest: str) -> bool:
+    value = getattr(args, dest, None)
+    return value not in (None, False, {}, [])
+
+
+def refuse(args: argparse.Namespace, dests: tuple[str, ...] | list[str], why: str) -> None:
+    """A ValueError naming the first of `dests` the user gave: it cannot apply here."""
+    for dest in dests:
+        if given(args, dest):
+            raise ValueError(f"{flag(dest)} {why}")
+
+
+def add_data(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data-root", help="folder holding MOT15/, MOT17/, TRAF/ ... (default: "
+                   "$ROADTRACK_DATA, else the config's data_root, else ./data)")
+    p.add_argument("--config", help="harness config file (YAML; docs/experiments.md)")
+
+
+def add_selection(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--dataset", help="dataset name (harness datasets list)")
+    p.add_argument("--split", choices=["train", "test"], help="default train")
+    p.add_argument("--sequences", type=csv_list, help="comma-separated subset of sequences")
+    p.add_argument("--preset", help="synth only: a scene preset (sparse-10 ... extreme-3000), "
+                   "the same as --sequences NAME")
+
+
+def add_detections(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--detections", help="NAME[:ARG]: public[:FILE] (the sequence's det/FILE), "
+                   "gt-noise[:PRESET] (simulated from gt: maskrcnn-like, clean, noisy), hog, "
+                   "maskrcnn; default: the config's, else public where the sequence has det/, "
+                   "else gt-noise")
+    p.add_argument("--min-score", type=float, help="drop detections scoring below this")
+    p.add_argument("--embedder", help="appearance features for the tracker's cosine term "
+                   "(cnn, hist); weight it with --tracker-param lambda_appearance=0.3")
+    p.add_argument("--weights", help="weights file of the detector (maskrcnn)")
+    p.add_argument("--seed", type=int, help="seed of simulated detections (default 0)")
+    p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
+
+
+def add_cache(p: argparse.ArgumentParser, no_cache: bool = True) -> None:
+    p.add_argument("--cache-dir", help="detection and feature cache (default: "
+                   "$ROADTRACK_CACHE, else the config's cache_dir, else results/cache)")
+    if no_cache:
+        p.add_argument("--no-cache", action="store_true", help="compute detections afresh, "
+                       "store nothing")
+
+
+def add_tracking(p: argparse.ArgumentParser, motion_default: str = "") -> None:
+    p.add_argument("--motion", type=csv_list, help="motion model(s), e.g. simcai or "
+                   "constvel,simcai" + (f" (default {motion_default})" if motion_default else ""))
+    p.add_argument("--motion-param", type=key_values, metavar="[MODEL.]K=V,...",
+                   help="motion model parameters: simcai.tau=10 for one model, tau=10 for every "
+                   "model given (see the model's docstring)")
+    p.add_argument("--tracker-param", type=key_values, metavar="K=V,...",
+                   help="tracker parameters, e.g. n_init=3,max_age=30 (trackers/tracker.py)")
+    p.add_argument("--repeats", type=int, help="timed passes per unit after a warm-up pass "
+                   "(median FPS; default 1, bench 3)")
+
+
+def add_executor(p: argparse.ArgumentParser, default: str = "process",
+                 fresh: bool = True) -> None:
+    from roadtrack.harness.runs.executors import EXECUTORS
+
+    p.add_argument("--executor", choices=EXECUTORS, default=default,
+                   help=f"serial, process (a pool over units) or dask (default {default})")
+    p.add_argument("--workers", type=int, help="processes (default: the cores this process "
+                   "may use)")
+    p.add_argument("--scheduler", help="Dask scheduler address, tcp://host:port (default with "
+                   "--executor dask: a LocalCluster on this machine)")
+    if fresh:
+        p.add_argument("--fresh", action="store_true", help="rerun units already complete")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--out", default=DEFAULT_RUNS, help="folder the run folders go under "
+                   f"(<out>/<config>-<hash>/; default {DEFAULT_RUNS})")
+
+
+def add_json(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--json", metavar="PATH", help=f"also write {what} as JSON to PATH")

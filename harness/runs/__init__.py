@@ -1,0 +1,1 @@
+"""From a config to a run folder: schema, experiments and variants, units, executors, tracking."""

@@ -1,0 +1,96 @@
+"""Collect a run: metrics.csv and timings.csv from the files its units left.
+
+Numbers come only from those files (outputs are read back to be scored), so an interrupted,
+resumed or distributed run scores exactly as one that ran straight through.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from roadtrack.datasets.motfiles import read_results
+from roadtrack.datasets.textio import DataError
+from roadtrack.harness.runs.config import Config
+from roadtrack.harness.runs.experiments import Unit, variants
+from roadtrack.harness.runs.units import file_sha256, load_sequence
+from roadtrack.harness.scoring.score import COLUMNS, COMBINED, SequenceInput, score
+
+KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
+               "detections", "sequence")
+METRIC_COLUMNS = (*KEY_COLUMNS, *COLUMNS, "FPS", "agents_per_frame", "FPS_floor")
+TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "sequence", "frames",
+                  "detections", "agents_per_frame", "fps", "tracker_s", "predict_ms", "cost_ms",
+                  "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms", "repeats",
+                  "fps_floor")
+
+
+def _record(unit: Unit) -> dict[str, Any]:
+    record = json.loads(Path(unit.record).read_text(encoding="utf-8"))
+    if record.get("outputs_sha256") != file_sha256(unit.outputs):
+        raise DataError(unit.outputs, f"{unit.key}: outputs differ from its record; rerun with "
+                                      "--fresh")
+    return record
+
+
+def _timing_row(unit: Unit, record: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "experiment": unit.experiment, "dataset": unit.dataset, "split": unit.split,
+        "variant": unit.variant, "motion": unit.motion, "sequence": unit.sequence,
+        "frames": record["frames"], "detections": record["detections"],
+        "agents_per_frame": record["detections"] / max(record["frames"], 1),
+        "fps": record["fps"], "tracker_s": record["tracker_s"],
+        **{f"{s}_ms": v for s, v in record["stages_ms"].items()},
+        "latency_median_ms": record["latency_ms"]["median"],
+        "latency_p95_ms": record["latency_ms"]["p95"], "repeats": record["repeats"],
+        "fps_floor": record["fps_floor"],
+    }
+
+
+def _rate(frames: int, seconds: list[float]) -> float:
+    total = sum(seconds)
+    return frames / total if total else float("inf")
+
+
+def collect(config: Config, units: list[Unit]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """metrics.csv and timings.csv rows, scored from the output files on disk."""
+    records = {u.key: _record(u) for u in units}
+    timings = pd.DataFrame([_timing_row(u, records[u.key]) for u in units],
+                           columns=list(TIMING_COLUMNS))
+    rows = []
+    groups: dict[tuple[str, str], list[Unit]] = {}
+    for unit in units:
+        groups.setdefault((unit.experiment, unit.variant), []).append(unit)
+    for (name, variant), own in groups.items():
+        scored = [u for u in own if u.split == "train"]
+        seqs = {u.sequence: load_sequence(u.dataset, u.root, u.sequence, u.split, u.fps)
+                for u in scored}
+        inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt,
+                                read_results(u.outputs, length=u.frames), u.frames)
+                  for u in scored if seqs[u.sequence].gt is not None]
+        if not inputs:
+            continue
+        scores = score(inputs, seqs[inputs[0].name].rules)
+        exp = config.experiments[name]
+        grid = next(v.grid for v in variants(config, exp) if v.name == variant)
+        base = {"experiment": name, "label": exp.label, "dataset": exp.dataset,
+                "split": exp.split, "variant": variant, "motion": own[0].motion,
+                "params": json.dumps(grid, sort_keys=True),
+                "detections": records[own[0].key]["detections_caption"]}
+        for u in scored:
+            if u.sequence in scores.sequences:
+                r = records[u.key]
+                rows.append({**base, "sequence": u.sequence, **scores.sequences[u.sequence],
+                             "FPS": r["fps"], "agents_per_frame": r["detections"] / r["frames"],
+                             "FPS_floor": r["fps_floor"]})
+        frames = sum(records[u.key]["frames"] for u in scored)
+        rows.append({**base, "sequence": COMBINED, **scores.combined,
+                     "FPS": _rate(frames, [records[u.key]["tracker_s"] for u in scored]),
+                     "agents_per_frame": sum(records[u.key]["detections"] for u in scored)
+                     / max(frames, 1),
+                     "FPS_floor": _rate(frames,
+                                        [records[u.key]["tracker_floor_s"] for u in scored])})
+    return pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings

@@ -1,0 +1,178 @@
+"""The harness config file (YAML): where the data is, and how each dataset is tracked.
+
+```yaml
+data_root: ../data            # relative to this file; --data-root and $ROADTRACK_DATA win
+cache_dir: ../results/cache   # detection/feature cache; --cache-dir and $ROADTRACK_CACHE win
+tracker: {max_age: 120}       # TrackerConfig fields for every dataset
+motion:
+  simcai: {tau: 10}           # constructor parameters of a motion model
+datasets:
+  traf: {fps: 30}
+  mot17: {detections: public, min_score: 0.1, tracker: {high_score: 0.5}}
+```
+Unknown keys and wrong types are errors naming the file and the key, never ignored. What is
+not set falls back to the built-in thresholds below, then to `TrackerConfig`'s defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from roadtrack.datasets.registry import dataset_names
+from roadtrack.datasets.textio import DataError
+from roadtrack.harness.runs.experiments import Experiment, parse_experiments, parse_tables
+from roadtrack.harness.runs.schema import (
+    ConfigError,
+    check_grid,
+    expect,
+    key_lines,
+    line_of,
+    no_unknown,
+    tracker_section,
+)
+from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
+
+# Detector score scales differ, so do the thresholds: MOT15's public ACF scores run -1 to 85
+# (median 34); MOT17's FRCNN scores, MOT15's det_frcnn.txt and the simulated detections run
+# 0-1. Tuned on the train sequences (closing note of issue 3): measured choices, not the paper's.
+UNIT_SCORES = {"n_init": 1, "high_score": 0.5, "birth_score": 0.85}
+ACF_SCORES = {"n_init": 3, "high_score": 9.0, "birth_score": 17.0}
+# The protocol of the peer figures: MOT15 ACF "score > 0", MOT16/17/20 FRCNN "score > 0.1".
+# min_score keeps scores >= it, so the bound is the next float above.
+_ABOVE = float(np.nextafter(0.0, 1.0))
+_ABOVE_TENTH = float(np.nextafter(0.1, 1.0))
+MIN_SCORE = {"mot15": _ABOVE, "mot16": _ABOVE_TENTH, "mot17": _ABOVE_TENTH, "mot20": _ABOVE_TENTH}
+
+
+def builtin_tracker_defaults(dataset: str, detections: str | None) -> dict[str, Any]:
+    """Thresholds for the detector's score scale: ACF for MOT15's own det.txt, else 0-1."""
+    acf = dataset.lower() == "mot15" and (detections or "public") in ("public", "public:det.txt")
+    return dict(ACF_SCORES if acf else UNIT_SCORES)
+
+
+DATASET_KEYS = {"fps", "detections", "min_score", "tracker"}
+
+
+@dataclass(frozen=True)
+class DatasetOptions:
+    fps: float | None = None  # frame rate where the files carry none (TRAF: 30 by default)
+    detections: str | None = None  # public[:FILE] or gt-noise
+    min_score: float | None = None
+    tracker: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Config:
+    data_root: str | None = None
+    cache_dir: str | None = None
+    datasets: dict[str, DatasetOptions] = field(default_factory=dict)
+    tracker: dict[str, Any] = field(default_factory=dict)
+    motion: dict[str, dict[str, Any]] = field(default_factory=dict)
+    experiments: dict[str, Experiment] = field(default_factory=dict)
+    tables: dict[int, tuple[str, ...]] = field(default_factory=dict)
+    path: str | None = None  # the file it came from
+
+    def options(self, dataset: str) -> DatasetOptions:
+        return self.datasets.get(dataset.lower(), DatasetOptions())
+
+    def fps(self, dataset: str) -> float | None:
+        return self.options(dataset).fps
+
+    def min_score(self, dataset: str) -> float | None:
+        own = self.options(dataset).min_score
+        return own if own is not None else MIN_SCORE.get(dataset.lower())
+
+    def tracker_params(self, dataset: str, detections: str | None = None) -> dict[str, Any]:
+        """Built-in defaults < config `tracker` < config `datasets.<name>.tracker`."""
+        base = builtin_tracker_defaults(dataset, detections or self.options(dataset).detections)
+        return {**base, **self.tracker, **self.options(dataset).tracker}
+
+    def motion_params(self, motion: str) -> dict[str, Any]:
+        return dict(self.motion.get(motion.lower(), {}))
+
+
+def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
+    where = f"datasets.{name}"
+    expect(path, where, options, (dict,), "a mapping")
+    no_unknown(path, where, set(options), DATASET_KEYS)
+    fps = options.get("fps")
+    if fps is not None:
+        expect(path, f"{where}.fps", fps, (int, float), "a number")
+        if fps <= 0:
+            raise ConfigError(path, f"{where}.fps: must be positive, found {fps}", f"{where}.fps")
+    min_score = options.get("min_score")
+    if min_score is not None:
+        expect(path, f"{where}.min_score", min_score, (int, float), "a number")
+    detections = options.get("detections")
+    if detections is not None:
+        expect(path, f"{where}.detections", detections, (str,), "public[:FILE] or gt-noise")
+    tracker = tracker_section(path, f"{where}.tracker", options.get("tracker") or {})
+    return DatasetOptions(
+        None if fps is None else float(fps), detections,
+        None if min_score is None else float(min_score), tracker,
+    )
+
+
+TOP_KEYS = {"data_root", "cache_dir", "datasets", "tracker", "motion", "experiments", "tables"}
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Read and validate a config file; None gives the defaults. Errors name the key's line."""
+    if path is None:
+        return Config()
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(path, "config file not found")
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        where = None if line is None else line + 1
+        raise DataError(path, f"not valid YAML: {exc}", where) from None
+    try:
+        return _parse(path, data)
+    except ConfigError as exc:
+        raise DataError(path, exc.reason, line_of(key_lines(text), exc.key)) from None
+
+
+def _parse(path: Path, data: Any) -> Config:
+    expect(path, "top level", data, (dict,), "a mapping")
+    no_unknown(path, "", set(data), TOP_KEYS)
+    root = data.get("data_root")
+    if root is not None:
+        expect(path, "data_root", root, (str,), "a folder path")
+    cache_dir = data.get("cache_dir")
+    if cache_dir is not None:
+        expect(path, "cache_dir", cache_dir, (str,), "a folder path")
+        if not Path(cache_dir).is_absolute():
+            cache_dir = str((path.parent / cache_dir).resolve())
+    datasets: dict[str, DatasetOptions] = {}
+    sections = expect(path, "datasets", data.get("datasets") or {}, (dict,),
+                       "a mapping of dataset name to options")
+    for name, options in sections.items():
+        if str(name).lower() not in dataset_names():
+            raise ConfigError(path, f"datasets: unknown dataset {name!r}; known: "
+                                    f"{', '.join(dataset_names())}", f"datasets.{name}")
+        datasets[str(name).lower()] = _dataset_section(path, str(name), options)
+    tracker = tracker_section(path, "tracker", data.get("tracker") or {})
+    motion: dict[str, dict[str, Any]] = {}
+    for model, params in (expect(path, "motion", data.get("motion") or {}, (dict,),
+                                  "a mapping of motion model to parameters")).items():
+        if str(model).lower() not in MOTION_MODELS:
+            raise ConfigError(path, f"motion: unknown model {model!r}; known: "
+                                    f"{', '.join(sorted(MOTION_MODELS))}", f"motion.{model}")
+        expect(path, f"motion.{model}", params, (dict,), "a mapping of parameters")
+        check_grid(path, f"motion.{model}", params,
+                   lambda model=str(model), **p: get_motion_model(model, **p))
+        motion[str(model).lower()] = dict(params)
+    if root is not None and not Path(root).is_absolute():
+        root = str((path.parent / root).resolve())  # relative to the config file
+    experiments = parse_experiments(path, data.get("experiments"))
+    tables = parse_tables(path, data.get("tables"), experiments)
+    return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path))

@@ -1,0 +1,131 @@
+"""Execute a run: plan it, run the incomplete units (detections first), collect.
+
+The one path every tracking command takes (`run`, `compare`, `bench --motion`,
+`bench --scaling`, `demo`, `table`, `regress`): units go to an executor, each group of them
+is tracked and timed by `units.run_group`, and scores come from the files they leave.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from roadtrack.datasets.atomic import write_text_atomic
+from roadtrack.harness.runs.collect import collect
+from roadtrack.harness.runs.config import Config
+from roadtrack.harness.runs.executors import execute
+from roadtrack.harness.runs.experiments import Unit, slug
+from roadtrack.harness.runs.fingerprint import fingerprint
+from roadtrack.harness.runs.plan import code_hash, plan, resolved, run_folder
+from roadtrack.harness.runs.submission import zip_submission
+from roadtrack.harness.runs.units import detect_unit, groups_of, is_complete, run_group
+
+
+@dataclass
+class RunOptions:
+    executor: str = "process"
+    workers: int | None = None
+    scheduler: str | None = None
+    progress: bool = True
+    fresh: bool = False  # redo every unit, even those complete
+    only: tuple[str, ...] | None = None  # a subset of the experiments
+
+
+@dataclass
+class Run:
+    folder: Path
+    units: list[Unit]
+    metrics: pd.DataFrame
+    timings: pd.DataFrame
+    notes: dict[str, list[str]] = field(default_factory=dict)  # per experiment
+    ran: int = 0  # units run now (the others were complete already)
+    tables: list[Any] = field(default_factory=list)  # the paper's tables it describes
+
+
+def _rooted(unit: Unit, folder: Path) -> Unit:
+    return replace(unit, outputs=str(folder / unit.outputs), record=str(folder / unit.record))
+
+
+def _progress(total: int, frames: int, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    # disable=None: tqdm draws only on a terminal, so CI logs get no carriage-return spam
+    bar = tqdm(total=total, desc=desc, unit="unit",
+               disable=None if enabled and total else True, dynamic_ncols=True)
+    bar.frames_total = frames
+    bar.frames_done = 0
+    return bar
+
+
+def _drive(fn: Callable, items: list[Any], options: RunOptions, desc: str) -> list[Any]:
+    """Run `fn` on every item (a unit, or a group of units) with a bar of units and frames."""
+    def units_of(item: Any) -> tuple[Unit, ...]:
+        return item if isinstance(item, tuple) else (item,)
+
+    bar = _progress(sum(len(units_of(i)) for i in items),
+                    sum(u.frames for i in items for u in units_of(i)), desc, options.progress)
+    results = []
+    try:
+        for item, result in execute(fn, items, options.executor, options.workers,
+                                    options.scheduler):
+            results.append(result)
+            bar.frames_done += sum(u.frames for u in units_of(item))
+            bar.set_postfix_str(f"frames {bar.frames_done}/{bar.frames_total}", refresh=False)
+            bar.update(len(units_of(item)))
+    finally:
+        bar.close()
+    return results
+
+
+def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | None,
+                options: RunOptions) -> Run:
+    """Plan, run the incomplete units (detections first, once per input), collect."""
+    units, notes = plan(config, root, cache_dir)  # all of them: the folder is the config's
+    spec = resolved(config, root, units)
+    folder = run_folder(config, spec, out_root)
+    if options.only is not None:
+        unknown = [n for n in options.only if n not in config.experiments]
+        if unknown:
+            raise ValueError(f"no experiment {unknown[0]!r}; defined: "
+                             f"{', '.join(config.experiments)}")
+        units = [u for u in units if u.experiment in options.only]
+        notes = {n: notes[n] for n in options.only}
+    units = [_rooted(u, folder) for u in units]
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(folder / "config.yaml", yaml.safe_dump(spec, sort_keys=False))
+    stamp = {**fingerprint(), "code_hash": code_hash(),
+             "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    write_text_atomic(folder / "fingerprint.json", json.dumps(stamp, indent=2) + "\n")
+    todo = [u for u in units if options.fresh or not is_complete(u)]
+    if cache_dir is not None:
+        inputs = {(u.dataset, u.sequence, u.split, u.detections, u.seed, u.embedder): u
+                  for u in todo}
+        _drive(detect_unit, list(inputs.values()), options, "detecting")
+    _drive(run_group, groups_of(todo), options, "tracking")
+    metrics, timings = collect(config, units)
+    run = Run(folder, units, metrics, timings, notes, len(todo))
+    if len(metrics):
+        write_text_atomic(folder / "metrics.csv", metrics.to_csv(index=False))  # exact floats
+    write_text_atomic(folder / "timings.csv", timings.to_csv(index=False))
+    for name in {u.experiment for u in units if u.split == "test"}:
+        notes[name].extend(_submissions(folder, [u for u in units if u.experiment == name]))
+    return run
+
+
+def _submissions(folder: Path, units: list[Unit]) -> list[str]:
+    out = []
+    for variant in dict.fromkeys(u.variant for u in units if u.split == "test"):
+        own = [u for u in units if u.variant == variant and u.split == "test"]
+        data = Path(own[0].outputs).parent
+        archive = zip_submission(data, [u.sequence for u in own],
+                                 f"roadtrack-{slug(variant)}", data.parts[-3])
+        out.append(f"{variant}: submission for the benchmark server written to "
+                   f"{archive.relative_to(folder)} ({', '.join(u.sequence for u in own)})")
+    return out

@@ -1,0 +1,230 @@
+"""Experiments of a config, their variants (parameter grids) and the units a run executes.
+
+An experiment is one dataset, one detection source and one or more motion models. A list
+among its parameters is a grid: every point of the cartesian product is a variant. A unit is
+one variant on one sequence: the grain of parallelism, resumption and timing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from roadtrack.datasets.registry import dataset_names
+from roadtrack.harness.detection.stage import parse_spec
+from roadtrack.harness.runs.schema import (
+    ConfigError,
+    check_grid,
+    expect,
+    grid_keys,
+    grid_points,
+    no_unknown,
+    tracker_section,
+)
+from roadtrack.trackers.motion import MOTION_MODELS, get_motion_model
+
+if TYPE_CHECKING:
+    from roadtrack.harness.runs.config import Config
+
+EXPERIMENT_KEYS = {
+    "dataset", "label", "split", "sequences", "missing", "motion", "detections", "min_score",
+    "seed", "embedder", "weights", "repeats", "params", "tracker",
+}
+TABLE_NUMBERS = (1, 2, 3, 4)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    dataset: str
+    label: str = ""
+    split: str = "train"
+    sequences: tuple[str, ...] | None = None  # None: every sequence of the split
+    missing: str = "error"  # a listed sequence not under the data root: error | skip
+    motion: tuple[str, ...] = ("simcai",)
+    detections: str | None = None
+    min_score: float | None = None
+    seed: int = 0
+    embedder: str | None = None
+    weights: str | None = None
+    repeats: int = 1
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)  # per motion model
+    tracker: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One point of an experiment's grid: a motion model and its resolved parameters."""
+
+    name: str  # "simcai", "simcai phi=30 max_age=60"
+    motion: str
+    grid: dict[str, Any]  # the grid values that name it
+    motion_params: dict[str, Any]
+    tracker_params: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Unit:
+    """Everything a worker needs to track one sequence with one variant (picklable)."""
+
+    experiment: str
+    variant: str
+    dataset: str
+    split: str
+    sequence: str
+    root: str
+    fps: float | None
+    detections: str
+    seed: int
+    min_score: float | None
+    embedder: str | None
+    weights: str | None
+    cache_dir: str | None
+    motion: str
+    motion_params: dict[str, Any]
+    tracker_params: dict[str, Any]
+    repeats: int
+    frames: int
+    outputs: str  # the output file
+    record: str  # the unit's JSON record, written last
+
+    @property
+    def key(self) -> str:
+        return f"{self.experiment}/{self.variant}/{self.sequence}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def slug(text: str) -> str:
+    """A file-name-safe form of a variant name ('simcai phi=30' -> 'simcai_phi=30')."""
+    return "".join(c if c.isalnum() or c in "=.-+" else "_" for c in text)
+
+
+def variants(config: Config, experiment: Experiment) -> list[Variant]:
+    """Every motion model times every grid point, in a fixed order."""
+    out = []
+    tracker = {**config.tracker_params(experiment.dataset, experiment.detections),
+               **experiment.tracker}  # a list anywhere in the precedence chain is a grid
+    for motion in experiment.motion:
+        own = {**config.motion_params(motion), **experiment.params.get(motion, {})}
+        keys = grid_keys(own) + grid_keys(tracker)
+        for m_point in grid_points(own):
+            for t_point in grid_points(tracker):
+                point = {**m_point, **t_point}
+                grid = {k: point[k] for k in keys}
+                name = " ".join([motion, *(f"{k}={v}" for k, v in grid.items())])
+                out.append(Variant(name, motion, grid, m_point, t_point))
+    return out
+
+
+def _names(path: Path, key: str, value: Any, known: list[str] | None = None,
+           what: str = "name") -> tuple[str, ...]:
+    items = [value] if isinstance(value, str) else expect(path, key, value, (list,),
+                                                          "a name or a list of names")
+    for i, item in enumerate(items):
+        expect(path, f"{key}.{i}", item, (str,), "a name")
+        if known is not None and item.lower() not in known:
+            raise ConfigError(path, f"{key}: unknown {what} {item!r}; known: {', '.join(known)}",
+                              f"{key}.{i}" if not isinstance(value, str) else key)
+    return tuple(i.lower() if known is not None else i for i in items)
+
+
+def _optional(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
+    return None if value is None else expect(path, key, value, types, what)
+
+
+def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
+    where = f"experiments.{name}"
+    expect(path, where, data, (dict,), "a mapping")
+    no_unknown(path, where, set(data), EXPERIMENT_KEYS)
+    if "dataset" not in data:
+        raise ConfigError(path, f"{where}: 'dataset' is required", where)
+    dataset = _names(path, f"{where}.dataset", data["dataset"], dataset_names(), "dataset")
+    if len(dataset) != 1:
+        raise ConfigError(path, f"{where}.dataset: one dataset per experiment", f"{where}.dataset")
+    split = data.get("split", "train")
+    if split not in ("train", "test"):
+        raise ConfigError(path, f"{where}.split: expected train or test, found {split!r}",
+                          f"{where}.split")
+    missing = data.get("missing", "error")
+    if missing not in ("error", "skip"):
+        raise ConfigError(path, f"{where}.missing: expected error or skip, found {missing!r}",
+                          f"{where}.missing")
+    sequences = data.get("sequences")
+    motion = _names(path, f"{where}.motion", data.get("motion", "simcai"), sorted(MOTION_MODELS),
+                    "motion model")
+    detections = _optional(path, f"{where}.detections", data.get("detections"), (str,),
+                           "a detection source, e.g. public:det.txt or gt-noise")
+    if detections is not None:
+        try:
+            parse_spec(detections)
+        except ValueError as exc:
+            raise ConfigError(path, f"{where}.detections: {exc}", f"{where}.detections") from None
+    params = expect(path, f"{where}.params", data.get("params") or {}, (dict,),
+                    "a mapping of motion model to parameters")
+    for model, values in params.items():
+        if model not in motion:
+            raise ConfigError(path, f"{where}.params: {model!r} is not one of this experiment's "
+                                    f"motion models ({', '.join(motion)})",
+                              f"{where}.params.{model}")
+        expect(path, f"{where}.params.{model}", values, (dict,), "a mapping of parameters")
+        check_grid(path, f"{where}.params.{model}", values,
+                    lambda model=model, **p: get_motion_model(model, **p))
+    tracker = tracker_section(path, f"{where}.tracker", data.get("tracker") or {})
+    repeats = expect(path, f"{where}.repeats", data.get("repeats", 1), (int,), "a whole number")
+    if repeats < 1:
+        raise ConfigError(path, f"{where}.repeats: must be at least 1", f"{where}.repeats")
+    min_score = _optional(path, f"{where}.min_score", data.get("min_score"), (int, float),
+                          "a number")
+    return Experiment(
+        name=name, dataset=dataset[0],
+        label=_optional(path, f"{where}.label", data.get("label"), (str,), "text") or name,
+        split=split,
+        sequences=None if sequences is None else _names(path, f"{where}.sequences", sequences),
+        missing=missing, motion=motion,
+        detections=detections,
+        min_score=None if min_score is None else float(min_score),
+        seed=expect(path, f"{where}.seed", data.get("seed", 0), (int,), "a whole number"),
+        embedder=_optional(path, f"{where}.embedder", data.get("embedder"), (str,), "a name"),
+        weights=_optional(path, f"{where}.weights", data.get("weights"), (str,), "a file path"),
+        repeats=repeats, params={k: dict(v) for k, v in params.items()}, tracker=dict(tracker),
+    )
+
+
+def parse_experiments(path: Path, data: Any) -> dict[str, Experiment]:
+    sections = expect(path, "experiments", data or {}, (dict,),
+                      "a mapping of experiment name to its settings")
+    out = {}
+    for name, section in sections.items():
+        name = str(name)
+        if name != slug(name) or not name:
+            raise ConfigError(path, f"experiments: name {name!r} may hold only letters, digits "
+                                    "and = . - +", f"experiments.{name}")
+        out[name] = parse_experiment(path, name, section)
+    return out
+
+
+def parse_tables(path: Path, data: Any, experiments: dict[str, Experiment]
+                 ) -> dict[int, tuple[str, ...]]:
+    """`tables: {1: {experiments: [traf]}}`: which experiments feed each paper table."""
+    sections = expect(path, "tables", data or {}, (dict,), "a mapping of table number to settings")
+    out = {}
+    for number, section in sections.items():
+        key = f"tables.{number}"
+        if number not in TABLE_NUMBERS:
+            raise ConfigError(path, f"tables: unknown table {number!r}; the paper has "
+                                    f"{', '.join(map(str, TABLE_NUMBERS))}", key)
+        expect(path, key, section, (dict,), "a mapping")
+        no_unknown(path, key, set(section), {"experiments"})
+        names = _names(path, f"{key}.experiments", section.get("experiments", []))
+        for name in names:
+            if name not in experiments:
+                raise ConfigError(path, f"{key}.experiments: no experiment {name!r}; defined: "
+                                        f"{', '.join(experiments) or 'none'}",
+                                  f"{key}.experiments")
+        if not names:
+            raise ConfigError(path, f"{key}.experiments: name at least one experiment", key)
+        out[int(number)] = names
+    return out

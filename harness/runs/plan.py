@@ -1,0 +1,134 @@
+"""Plan a run: the units a config describes, the resolved config, and the run folder's name.
+
+`results/runs/<id>/` (docs/experiments.md): the id hashes the resolved config and the code,
+so the same config on the same code resumes where it stopped, and nothing else mixes in.
+Every parameter is resolved here, once, by one precedence (docs/experiments.md): detections
+(the experiment's, else the dataset's option, else public where the sequence has det files,
+else gt-noise), min_score, motion and tracker parameters (`variants`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from roadtrack.datasets.registry import get_dataset
+from roadtrack.datasets.textio import DataError
+from roadtrack.harness.detection.stage import default_detections
+from roadtrack.harness.runs.config import Config
+from roadtrack.harness.runs.experiments import Experiment, Unit, slug, variants
+from roadtrack.harness.runs.units import load_sequence
+
+
+@lru_cache(maxsize=1)
+def code_hash() -> str:
+    """The package's own sources: changed code is a new run, never a resumed one."""
+    import roadtrack.datasets
+    import roadtrack.harness
+    import roadtrack.trackers
+
+    digest = hashlib.sha256()
+    for package in (roadtrack.datasets, roadtrack.harness, roadtrack.trackers):
+        base = Path(package.__file__).parent
+        for path in sorted(base.rglob("*.py")):
+            digest.update(f"{package.__name__}/{path.relative_to(base)}\0".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _has_sequence(ds: Any, root: Path, name: str, split: str) -> bool:
+    try:
+        return ds.has_sequence(root, name, split)
+    except DataError:
+        return False
+
+
+def _sequences(exp: Experiment, root: Path) -> tuple[list[str], list[str]]:
+    """The experiment's sequences under the root, and notes on the missing ones it skips."""
+    ds = get_dataset(exp.dataset)
+    try:
+        present = ds.sequences(root, exp.split)
+    except DataError:
+        if exp.missing == "error":
+            raise
+        present = []
+    if exp.sequences is None:
+        if not present and exp.missing == "skip":
+            return [], [f"no {exp.dataset} {exp.split} sequence under {root}"]
+        return present, []
+    absent = [s for s in exp.sequences if s not in present
+              and not _has_sequence(ds, root, s, exp.split)]
+    if absent and exp.missing == "error":
+        raise DataError(root, f"experiment {exp.name}: {', '.join(absent)} not under the data "
+                              f"root ({exp.dataset} {exp.split} has: "
+                              f"{', '.join(present) or 'none'}); set missing: skip to go "
+                              "without")
+    notes = [f"{s} not under the data root: not run" for s in absent]
+    return [s for s in exp.sequences if s not in absent], notes
+
+
+def plan(config: Config, root: Path, cache_dir: Path | None
+         ) -> tuple[list[Unit], dict[str, list[str]]]:
+    """Every unit of the config, in a fixed order; their files relative to the run folder."""
+    units, notes = [], {}
+    for name, exp in config.experiments.items():
+        sequences, notes[name] = _sequences(exp, root)
+        fps = config.fps(exp.dataset)
+        min_score = exp.min_score if exp.min_score is not None else config.min_score(exp.dataset)
+        grid = variants(config, exp)
+        for seq_name in sequences:
+            seq = load_sequence(exp.dataset, str(root), seq_name, exp.split, fps)
+            if seq.gt is None and not seq.det_files():
+                notes[name].append(f"{seq_name}: no gt and no detections, nothing to track")
+                continue
+            if seq.gt is None and exp.split == "train":  # e.g. MOT15's det-only copies here
+                notes[name].append(f"{seq_name}: no gt in a train split, nothing to score: "
+                                   "not run")
+                continue
+            spec = (exp.detections or config.options(exp.dataset).detections
+                    or default_detections(seq))
+            for variant in grid:
+                out = (Path("outputs") / name / slug(variant.name)
+                       / f"{seq.benchmark}-{exp.split}" / "roadtrack" / "data" / f"{seq_name}.txt")
+                units.append(Unit(
+                    experiment=name, variant=variant.name, dataset=exp.dataset, split=exp.split,
+                    sequence=seq_name, root=str(root), fps=fps, detections=spec, seed=exp.seed,
+                    min_score=min_score, embedder=exp.embedder, weights=exp.weights,
+                    cache_dir=None if cache_dir is None else str(cache_dir),
+                    motion=variant.motion, motion_params=variant.motion_params,
+                    tracker_params=variant.tracker_params, repeats=exp.repeats,
+                    frames=seq.info.length, outputs=str(out),
+                    record=str(Path("units") / f"{name}__{slug(variant.name)}__{seq_name}.json"),
+                ))
+    return units, notes
+
+
+def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
+    """What config.yaml records: the config as run, every unit's parameters spelled out."""
+    experiments = {}
+    for name, exp in config.experiments.items():
+        own = [u for u in units if u.experiment == name]
+        experiments[name] = {
+            "dataset": exp.dataset, "label": exp.label, "split": exp.split,
+            "sequences": list(dict.fromkeys(u.sequence for u in own)),
+            "seed": exp.seed, "repeats": exp.repeats, "embedder": exp.embedder,
+            "variants": {v.name: {"motion": v.motion, "grid": v.grid,
+                                  "motion_params": v.motion_params,
+                                  "tracker_params": v.tracker_params}
+                         for v in variants(config, exp)},
+            "detections": {u.sequence: u.detections for u in own},
+            "min_score": own[0].min_score if own else None,
+        }
+    return {"config": config.path, "data_root": str(root), "experiments": experiments,
+            "tables": {n: list(e) for n, e in config.tables.items()}}
+
+
+def run_folder(config: Config, spec: dict[str, Any], out_root: Path) -> Path:
+    """The run's folder: `<config name>-<hash of the resolved config and the code>`."""
+    digest = hashlib.sha256(json.dumps({"spec": spec, "code": code_hash()}, sort_keys=True,
+                                       default=str).encode()).hexdigest()[:10]
+    stem = Path(config.path).stem if config.path else "run"
+    return out_root / f"{stem}-{digest}"

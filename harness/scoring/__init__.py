@@ -1,0 +1,1 @@
+"""The devkit-exact scorer: preprocessing, IoU, one module per metric family, score tables."""

@@ -1,0 +1,96 @@
+"""TrackEval 1.3.0 as a reference scorer, for exactness tests and the scorer benchmark.
+
+TrackEval is a test-only extra (installed --no-deps: it hard-requires opencv-python, which
+clashes with our headless build). Nothing in the harness proper depends on it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from roadtrack.datasets.rules import EvalRules
+from roadtrack.harness.scoring.score import SequenceInput
+
+TRACKER = "tracker"
+
+
+def _te_benchmark(rules: EvalRules) -> str:
+    """TrackEval knows MOTChallenge names only: MOT15 means "no preprocessing"."""
+    if not rules.uses_classes:
+        return "MOT15"
+    return "MOT20" if 6 in rules.distractor_classes else "MOT17"
+
+
+def summarize_trackeval(res: dict) -> dict[str, float | int]:
+    """TrackEval's result dict of one sequence (or COMBINED_SEQ) in `harness score`'s terms."""
+    c, i, h, n = res["CLEAR"], res["Identity"], res["HOTA"], res["Count"]
+    return {
+        "HOTA": 100 * float(np.mean(h["HOTA"])), "DetA": 100 * float(np.mean(h["DetA"])),
+        "AssA": 100 * float(np.mean(h["AssA"])), "LocA": 100 * float(np.mean(h["LocA"])),
+        "MOTA": 100 * float(c["MOTA"]), "MOTP": 100 * float(c["MOTP"]),
+        "IDF1": 100 * float(i["IDF1"]), "IDP": 100 * float(i["IDP"]), "IDR": 100 * float(i["IDR"]),
+        "MT": int(c["MT"]), "PT": int(c["PT"]), "ML": int(c["ML"]), "FP": int(c["CLR_FP"]),
+        "FN": int(c["CLR_FN"]), "IDSW": int(c["IDSW"]), "Frag": int(c["Frag"]),
+        "GT_Dets": int(n["GT_Dets"]), "GT_IDs": int(n["GT_IDs"]),
+    }
+
+
+def trackeval_folder(
+    rules: EvalRules, gt_root: Path, tracker_dir: Path, lengths: dict[str, int]
+) -> dict[str, dict]:
+    """Run TrackEval (single process) on `<gt_root>/<SEQ>/gt/gt.txt` and `<tracker_dir>/<SEQ>.txt`.
+
+    Returns TrackEval's raw per-sequence results, keys = sequences and "COMBINED_SEQ".
+    """
+    import trackeval  # noqa: PLC0415 - optional test extra
+
+    quiet = {"PRINT_CONFIG": False}
+    evaluator = trackeval.Evaluator({
+        "USE_PARALLEL": False, "PRINT_RESULTS": False, "PRINT_CONFIG": False,
+        "TIME_PROGRESS": False, "OUTPUT_SUMMARY": False, "OUTPUT_DETAILED": False,
+        "PLOT_CURVES": False, "OUTPUT_EMPTY_CLASSES": False,
+    })
+    tracker_dir = Path(tracker_dir)
+    with tempfile.TemporaryDirectory() as out:
+        dataset = trackeval.datasets.MotChallenge2DBox({
+            "GT_FOLDER": str(gt_root), "TRACKERS_FOLDER": str(tracker_dir.parent),
+            "TRACKERS_TO_EVAL": [tracker_dir.name], "TRACKER_SUB_FOLDER": "",
+            "OUTPUT_FOLDER": out, "BENCHMARK": _te_benchmark(rules), "SKIP_SPLIT_FOL": True,
+            "SEQ_INFO": dict(lengths), **quiet,
+        })
+        metrics = [
+            trackeval.metrics.HOTA(),
+            trackeval.metrics.CLEAR(quiet),
+            trackeval.metrics.Identity(quiet),
+        ]
+        with contextlib.redirect_stdout(io.StringIO()):
+            results, messages = evaluator.evaluate([dataset], metrics)
+    per_tracker = results["MotChallenge2DBox"][tracker_dir.name]
+    message = messages["MotChallenge2DBox"][tracker_dir.name]
+    if message != "Success":
+        raise RuntimeError(f"TrackEval failed: {message}")
+    return {seq: value["pedestrian"] for seq, value in per_tracker.items()}
+
+
+def _write_boxes(path: Path, rows: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, rows, fmt="%.17g", delimiter=",")
+
+
+def trackeval_inputs(inputs: list[SequenceInput], rules: EvalRules) -> dict[str, dict]:
+    """TrackEval on in-memory boxes: written losslessly to a temporary MOTChallenge layout."""
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        for seq in inputs:
+            g, t = seq.gt, seq.tracker
+            _write_boxes(root / "gt" / seq.name / "gt" / "gt.txt", np.column_stack(
+                [g.frame, g.id, g.xywh, g.conf, g.cls, g.vis]))
+            _write_boxes(root / TRACKER / f"{seq.name}.txt", np.column_stack(
+                [t.frame, t.id, t.xywh, t.conf, -np.ones((len(t), 3))]))
+        lengths = {seq.name: seq.length for seq in inputs}
+        return trackeval_folder(rules, root / "gt", root / TRACKER, lengths)
