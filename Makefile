@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test lint bench peers clean regress table1 table2 table3 table4 tables
+.PHONY: install demo test test-fast lint bench peers clean regress table1 table2 table3 table4 tables
 
 install: $(STAMP)
 
@@ -26,6 +26,10 @@ demo: install
 test: install
 	$(THREADS) $(PY) -m pytest -q
 
+# The suite without the tests marked `slow` (more than about 2 s each): for the edit-test loop.
+test-fast: install
+	$(THREADS) $(PY) -m pytest -q -m "not slow"
+
 lint: install
 	$(VENV)/bin/ruff check .
 
@@ -41,9 +45,11 @@ bench: install
 	$(THREADS) $(VENV)/bin/harness bench --scaling --repeats 5 --json results/bench/scaling.json
 
 # The paper's tables: results/tables/tableN.{md,csv,tex}, Markdown printed. The data root is
-# $ROADTRACK_DATA, else configs/paper.yaml's data_root (../data beside the clone).
+# $(DATA), as for bench and the tests: $ROADTRACK_DATA, else ../shared/data beside the clone
+# (without --data-root, `harness table` reads configs/paper.yaml's data_root: data/ in the clone).
 table1 table2 table3 table4: install
-	$(THREADS) $(VENV)/bin/harness table $(subst table,,$@) --config configs/paper.yaml --no-progress
+	$(THREADS) $(VENV)/bin/harness table $(subst table,,$@) --config configs/paper.yaml \
+	  --data-root $(DATA) --no-progress
 
 tables: table1 table2 table3 table4
 
@@ -57,7 +63,7 @@ regress: install
 # hard-requires opencv-python, so it is never a dependency of ours. Then our scorer scores them.
 peers: install
 	test -x .venv-peers/bin/python || ($(PYTHON) -m venv .venv-peers && .venv-peers/bin/pip install -q trackers==2.6.1)
-	for d in MOT15 MOT17; do $(THREADS) .venv-peers/bin/python harness/peers.py --data-root $(DATA) --dataset $$d --out results/peers; done
+	for d in MOT15 MOT17; do $(THREADS) .venv-peers/bin/python tools/peers.py --data-root $(DATA) --dataset $$d --out results/peers; done
 	for t in SORTTracker ByteTrackTracker; do \
 	  $(VENV)/bin/harness score --benchmark MOT17 --gt-root $(DATA)/MOT17/train --tracker-dir results/peers/MOT17-train/$$t/data | tail -1; done
 
