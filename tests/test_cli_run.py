@@ -171,11 +171,12 @@ def test_bench_motion_runs_like_run(shared_data: Path, tmp_path: Path) -> None:
     record = json.loads(next((run / "units").glob("*simcai*")).read_text())
     assert record["detections_caption"] == "gt-noise maskrcnn-like seed 3"
     assert any((tmp_path / "cache").rglob("*")), "detections went through the cache"
-    # the same FPS method as run: the benchmark's number is the run's COMBINED FPS
-    metrics = pd.read_csv(run / "metrics.csv")
-    combined = metrics[(metrics.variant == "simcai") & (metrics.sequence == "COMBINED")]
-    assert simcai["fps"] == combined.FPS.iloc[0]
-    assert simcai["fps_floor"] == combined.FPS_floor.iloc[0]
+    # the same FPS method as run: frames over the units' median-pass tracker time, the
+    # number run's COMBINED row holds; no scores (a benchmark times, run scores)
+    timings = pd.read_csv(run / "timings.csv")
+    own = timings[timings.variant == "simcai"]
+    assert simcai["fps"] == pytest.approx(own.frames.sum() / own.tracker_s.sum(), rel=1e-12)
+    assert not (run / "metrics.csv").exists()
 
 
 def test_bench_motion_skips_train_sequences_without_gt(shared_data: Path,

@@ -3,8 +3,9 @@ tracker cost against density (`--scaling`), or the detection stage (`--detection
 
 `--motion` and `--scaling` plan units and run them exactly as `harness run` does (same config,
 parameter precedence, cache, seed, warm-up and round-robin timing, one thread); a benchmark
-always times afresh (`--fresh`) and defaults to the serial executor, so no two units share
-the cores. A flag that does not apply to the chosen benchmark is an error.
+always times afresh (`--fresh`), defaults to the serial executor, so no two units share the
+cores, and does not score (`harness run` does; scoring is never timed). A flag that does not
+apply to the chosen benchmark is an error.
 """
 
 from __future__ import annotations
@@ -109,7 +110,8 @@ def _motion(args: argparse.Namespace) -> dict[str, Any]:
     from roadtrack.harness.bench.motion import format_motion, motion_results
     from roadtrack.harness.cli.run import execute, run_config
 
-    run = execute(args, run_config(args, repeats=_repeats(args, "motion")), fresh=True)
+    run = execute(args, run_config(args, repeats=_repeats(args, "motion")), fresh=True,
+                  score=False)
     results = motion_results(_records(run))
     print(format_motion(results))
     print(f"run folder: {run.folder}")
@@ -145,7 +147,7 @@ def _scaling(args: argparse.Namespace) -> dict[str, Any]:
     args.motion = args.motion or list(DEFAULT_MOTIONS)
     args.detections = args.detections or DEFAULT_DETECTIONS
     config = short_form_config(args, load_config(args.config), _repeats(args, "scaling"))
-    run = execute(args, config, fresh=True)
+    run = execute(args, config, fresh=True, score=False)
     synth = get_dataset("synth")
     gt = {n: len(s.gt) / max(s.info.length, 1)
           for n, s in ((n, synth.load(".", n)) for n in names)}

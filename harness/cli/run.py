@@ -184,21 +184,22 @@ def roots(args: argparse.Namespace, config: Config) -> tuple[Path, Path | None]:
 
 
 def run_options(args: argparse.Namespace, only: tuple[str, ...] | None = None,
-                fresh: bool | None = None) -> RunOptions:
+                fresh: bool | None = None, score: bool = True) -> RunOptions:
     from roadtrack.harness.runs.execute import RunOptions
 
     return RunOptions(args.executor, args.workers, args.scheduler, not args.no_progress,
-                      getattr(args, "fresh", False) if fresh is None else fresh, only)
+                      getattr(args, "fresh", False) if fresh is None else fresh, only, score)
 
 
 def execute(args: argparse.Namespace, config: Config, only: tuple[str, ...] | None = None,
-            fresh: bool | None = None) -> Run:
+            fresh: bool | None = None, score: bool = True) -> Run:
     """Run (or resume) the config's units and write the folder's tables, plots and README."""
     from roadtrack.harness.report.finish import finish
     from roadtrack.harness.runs.execute import execute_run
 
     root, cache = roots(args, config)
-    run = execute_run(config, root, Path(args.out), cache, run_options(args, only, fresh))
+    run = execute_run(config, root, Path(args.out), cache,
+                      run_options(args, only, fresh, score))
     run.tables = finish(run, config)
     return run
 

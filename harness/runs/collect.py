@@ -55,8 +55,10 @@ def _rate(frames: int, seconds: list[float]) -> float:
     return frames / total if total else float("inf")
 
 
-def collect(config: Config, units: list[Unit]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """metrics.csv and timings.csv rows, scored from the output files on disk."""
+def collect(config: Config, units: list[Unit], with_scores: bool = True
+            ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """metrics.csv and timings.csv rows, scored from the output files on disk (without
+    scores: timings only, and no metrics row)."""
     records = {u.key: _record(u) for u in units}
     timings = pd.DataFrame([_timing_row(u, records[u.key]) for u in units],
                            columns=list(TIMING_COLUMNS))
@@ -65,7 +67,7 @@ def collect(config: Config, units: list[Unit]) -> tuple[pd.DataFrame, pd.DataFra
     for unit in units:
         groups.setdefault((unit.experiment, unit.variant), []).append(unit)
     for (name, variant), own in groups.items():
-        scored = [u for u in own if u.split == "train"]
+        scored = [u for u in own if u.split == "train"] if with_scores else []
         seqs = {u.sequence: load_sequence(u.dataset, u.root, u.sequence, u.split, u.fps)
                 for u in scored}
         inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt,

@@ -36,6 +36,9 @@ class RunOptions:
     progress: bool = True
     fresh: bool = False  # redo every unit, even those complete
     only: tuple[str, ...] | None = None  # a subset of the experiments
+    # Benchmarks time and need no scores: scoring a 3,000-agent scene costs minutes (and
+    # HOTA's dense id matrices more memory than this machine has), none of it timed.
+    score: bool = True
 
 
 @dataclass
@@ -109,7 +112,7 @@ def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | No
                   for u in todo}
         _drive(detect_unit, list(inputs.values()), options, "detecting")
     _drive(run_group, groups_of(todo), options, "tracking")
-    metrics, timings = collect(config, units)
+    metrics, timings = collect(config, units, with_scores=options.score)
     run = Run(folder, units, metrics, timings, notes, len(todo))
     if len(metrics):
         write_text_atomic(folder / "metrics.csv", metrics.to_csv(index=False))  # exact floats
