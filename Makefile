@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test test-fast lint bench peers clean regress table1 table2 table3 table4 tables
+.PHONY: install demo test test-fast stress lint bench peers clean regress table1 table2 table3 table4 tables
 
 install: $(STAMP)
 
@@ -29,6 +29,12 @@ test: install
 # The suite without the tests marked `slow` (more than about 2 s each): for the edit-test loop.
 test-fast: install
 	$(THREADS) $(PY) -m pytest -q -m "not slow"
+
+# The fault-injection probes end to end on small data: interrupts and kills of real runs,
+# cache and run-folder damage, bad inputs and parameters (docs/reliability.md). `make test`
+# runs them too, so CI does.
+stress: install
+	$(THREADS) $(PY) -m pytest -q tests/test_reliability_*.py
 
 lint: install
 	$(VENV)/bin/ruff check .

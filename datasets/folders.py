@@ -8,6 +8,7 @@ or the data root): the error then names the folder below that does hold sequence
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,8 @@ from .textio import DataError
 
 # What a MOTChallenge sequence folder has at least one of (a test sequence may lack gt/).
 SEQUENCE_MARKERS = ("seqinfo.ini", "gt", "det", "img1")
+# A split folder's name: `train`, `test`, or with a prefix as TrackEval names them (MOT17-train).
+_SPLIT_FOLDER = re.compile(r"(?:^|[-_])(train|test)$", re.IGNORECASE)
 
 
 def sequence_dirs(folder: Path) -> list[Path]:
@@ -34,9 +37,24 @@ def looks_like_sequence(path: Path) -> bool:
     return path.is_dir() and any((path / marker).exists() for marker in SEQUENCE_MARKERS)
 
 
+def split_folder_named(path: Path) -> str | None:
+    """'train' or 'test' if the name of `path`'s parent (its split folder) says so, else None."""
+    match = _SPLIT_FOLDER.search(path.parent.name)
+    return match.group(1).lower() if match else None
+
+
 def split_of(path: Path) -> str:
-    """'train' for a sequence folder with gt/gt.txt, else 'test' (scored by the server only)."""
-    return "train" if (path / "gt" / "gt.txt").is_file() else "test"
+    """The split of a sequence folder, from the strongest evidence there is.
+
+    1. Its split folder's name: `train`/`test`, or TrackEval's `MOT17-train`, `..._test`.
+    2. Else a gt/ folder: only a train sequence has one (a test sequence's gt is not public).
+    Not "has gt/gt.txt": a train sequence whose gt file was lost must be an error where it is
+    scored, never quietly become a test sequence that only the server can score.
+    """
+    named = split_folder_named(path)
+    if named:
+        return named
+    return "train" if (path / "gt").exists() else "test"
 
 
 def _held(folder: Path, raw_suffix: str | None) -> int:

@@ -13,7 +13,7 @@ from .boxes import Boxes
 from .folders import sequence_dirs
 from .motfiles import read_detections, read_gt
 from .rules import rules_for
-from .seqinfo import infer_seqinfo, read_seqinfo
+from .seqinfo import PLAIN_LENGTH, check_length, infer_seqinfo, read_seqinfo
 from .sequence import Sequence, check_split
 from .textio import DataError
 
@@ -108,6 +108,15 @@ def _read_all_detections(folder: Path) -> list[Boxes]:
     return [read_detections(p) for p in sorted((folder / "det").glob("*.txt")) if p.is_file()]
 
 
+def _last_frame_seen(folder: Path, gt: Boxes | None, im_dir: str) -> tuple[int, str]:
+    """(last frame, where it was seen) over gt, every det file and the images in `im_dir`."""
+    boxes = [b for b in (gt, *_read_all_detections(folder)) if b is not None and len(b)]
+    last_box = max((int(b.frame.max()) for b in boxes), default=0)
+    image_dir = folder / im_dir
+    images = sum(1 for p in image_dir.iterdir() if p.is_file()) if image_dir.is_dir() else 0
+    return max(last_box, images), f"last frame with a box {last_box}, {images} images"
+
+
 def load_sequence(
     path: str | Path, benchmark: str, split: str, fps: float | None = None
 ) -> Sequence:
@@ -142,6 +151,8 @@ def load_sequence(
         if fps is not None:
             info = replace(info, fps=float(fps))
         gt = read_gt(gt_path, length=info.length) if has_gt_file else None
+        if info.length > PLAIN_LENGTH:  # only then is the data read to back it
+            check_length(seqinfo_path, info.length, *_last_frame_seen(path, gt, info.im_dir))
     else:
         gt = read_gt(gt_path) if has_gt_file else None
         image_dir = path / "img1"

@@ -1,24 +1,39 @@
 """Datasets by name (mot15, mot16, mot17, mot20, traf) and where the data root is.
 
 Each dataset is a small class; defining a subclass with a `name` registers it, so adding a
-dataset is one class in one module and nothing else to edit. `open_folder(benchmark, folder)`
-finds the sequences of a folder a user names directly (the scorer's gt root), through the same
-adapters, so nothing outside datasets/ reads a layout itself.
+dataset is one class in one module and nothing else to edit. Defining it also makes its `load`
+and `has_sequence` refuse a sequence name that is a path (`../x`) before anything is read.
+`open_folder(benchmark, folder)` finds the sequences of a folder a user names directly (the
+scorer's gt root), through the same adapters, so nothing outside datasets/ reads a layout
+itself.
 """
 
 from __future__ import annotations
 
+import functools
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from . import folders, mot, traf
-from .sequence import Sequence, check_split
+from .sequence import Sequence, check_sequence_name, check_split
 from .textio import DataError
 
 DATA_ROOT_ENV = "ROADTRACK_DATA"
 DEFAULT_DATA_ROOT = Path("data")
+# The methods that take a sequence name from the user; every adapter's own is wrapped so that
+# it sees only plain names (`check_sequence_name`), whatever it then joins the name onto.
+NAME_TAKING = ("load", "has_sequence")
+
+
+def _checks_name(method: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(method)
+    def checked(self: Dataset, root: str | Path, name: str, *args: Any, **kwargs: Any) -> Any:
+        check_sequence_name(name)
+        return method(self, root, name, *args, **kwargs)
+
+    return checked
 
 
 class Dataset:
@@ -32,6 +47,9 @@ class Dataset:
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
+        for method in NAME_TAKING:
+            if method in cls.__dict__:
+                setattr(cls, method, _checks_name(cls.__dict__[method]))
         if not cls.name:  # an abstract intermediate class
             return
         key = cls.name.lower()
@@ -59,6 +77,7 @@ class Dataset:
 
     def has_sequence(self, root: str | Path, name: str, split: str = "train") -> bool:
         """Whether `load` finds `name`: one of `sequences`, unless the dataset makes others."""
+        check_sequence_name(name)  # subclasses' own are wrapped in __init_subclass__
         return name in self.sequences(root, split)
 
     def available(self, root: str | Path) -> bool:

@@ -36,6 +36,13 @@ SNAP_TOLERANCE = 0.01  # fraction of the resolution a box may overshoot it by
 DEFAULT_FPS = {"MOT15": 30.0, "MOT16": 30.0, "MOT17": 30.0, "MOT20": 25.0, "TRAF": 30.0}
 FALLBACK_FPS = 30.0
 
+# Every stage sizes per-frame arrays by the length, so a seqLength the data cannot back
+# (1000000000) must fail here, not as an allocation traceback later. Up to PLAIN_LENGTH frames
+# (hours of video) seqLength is believed as is; beyond that, only up to LENGTH_SLACK times the
+# last frame that gt, detections or images show.
+PLAIN_LENGTH = 100_000
+LENGTH_SLACK = 10
+
 
 @dataclass(frozen=True)
 class SeqInfo:
@@ -123,6 +130,23 @@ def read_seqinfo(path: str | Path) -> SeqInfo:
         fps=float(values["fps"]),
         im_dir=section.get("imDir", "img1").strip(),
         im_ext=section.get("imExt", ".jpg").strip(),
+    )
+
+
+def check_length(path: str | Path, length: int, last_frame: int, seen: str) -> None:
+    """Refuse a seqLength far beyond the data: > PLAIN_LENGTH and > LENGTH_SLACK x last_frame.
+
+    `last_frame` is the last frame the data shows, `seen` says where (for the message).
+    """
+    if length <= max(PLAIN_LENGTH, LENGTH_SLACK * last_frame):
+        return
+    path = Path(path)
+    raise DataError(
+        path,
+        f"seqLength = {length} is far beyond the data ({seen}): above {PLAIN_LENGTH:,} frames "
+        f"it may be at most {LENGTH_SLACK} times the last frame the data shows; fix seqLength "
+        "(or delete seqinfo.ini to infer the length)",
+        _key_line(read_text(path), "seqLength"),
     )
 
 

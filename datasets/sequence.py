@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
+from pathlib import Path, PureWindowsPath
 
 from .boxes import Boxes
 from .motfiles import read_detections
@@ -19,6 +19,37 @@ def check_split(split: str) -> str:
     if split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
     return split
+
+
+class SequenceNameError(ValueError):
+    """A name given as a sequence that is a path, not a name (`../x`, `a/b`, `/abs`, `''`).
+
+    A ValueError, like an unknown split, and not a DataError: it is a bad argument, never bad
+    data, so code that treats a DataError as "this sequence is not there" still stops on it.
+    """
+
+
+def check_sequence_name(name: str) -> str:
+    """`name` if it is a plain folder (or raw file) name; else a SequenceNameError.
+
+    Every adapter joins the name onto its split folder: `../x` would read outside the data
+    root. The registry applies this to every adapter's `load` and `has_sequence`.
+    """
+    why = None
+    if not isinstance(name, str) or not name.strip():
+        why = "it is empty"
+    elif name in (".", ".."):
+        why = "it names a folder, not a sequence in it"
+    elif any(c in name for c in ("/", "\\", "\0")):
+        why = "it holds a path separator"
+    elif Path(name).is_absolute() or PureWindowsPath(name).drive:
+        why = "it is an absolute path"
+    if why:
+        raise SequenceNameError(
+            f"{name!r} is not a sequence name ({why}): name a sequence by its folder or raw gt "
+            "file name alone, without '/', '\\', '..' or a drive"
+        )
+    return name
 
 
 @dataclass

@@ -22,9 +22,10 @@ from scipy.optimize import linear_sum_assignment
 from .atomic import write_text_atomic
 from .boxes import Boxes
 from .folders import raw_files
+from .integers import exact_ints
 from .notices import DuplicateIdWarning, MissingFramesWarning, frame_ranges
 from .rules import rules_for
-from .seqinfo import SeqInfo, infer_seqinfo
+from .seqinfo import LENGTH_SLACK, PLAIN_LENGTH, SeqInfo, infer_seqinfo
 from .sequence import Sequence
 from .textio import DataError, read_text
 
@@ -71,8 +72,9 @@ def read_traf_raw(path: str | Path) -> Boxes:
     content = [raw[:-1] if raw.endswith(",") else raw for raw in content]  # trailing comma
 
     counts = np.array([raw.count(",") + 1 for raw in content], np.int64)
+    tokens = ",".join(content).split(",")
     try:
-        values = np.array(",".join(content).split(","), dtype=np.float64)
+        values = np.array(tokens, dtype=np.float64)
     except ValueError:
         _raise_bad_token(path, content, numbers)
         raise  # unreachable: _raise_bad_token found the culprit
@@ -87,10 +89,16 @@ def read_traf_raw(path: str | Path) -> Boxes:
         )
     starts = np.r_[0, np.cumsum(counts)[:-1]]
     frame, count = values[starts], values[starts + 1]
-    for name, column in (("frame", frame), ("N (boxes on the line)", count)):
-        row = _first(column != np.round(column))
-        if row is not None:
-            raise DataError(path, f"{name} {column[row]:g} is not an integer", int(line_no[row]))
+    # Frames and ids exactly as int64 (never through float64, which merges ids above 2**53).
+    frames, row, reason = exact_ints(frame, lambda: np.array(tokens, object)[starts])
+    if row is not None:
+        found = tokens[starts[row]].strip()
+        raise DataError(path, f"frame {found} {reason}", int(line_no[row]))
+    row = _first(count != np.round(count))
+    if row is not None:
+        raise DataError(
+            path, f"N (boxes on the line) {count[row]:g} is not an integer", int(line_no[row])
+        )
     row = _first(count < 0)
     if row is not None:
         raise DataError(path, f"N = {count[row]:g} is negative", int(line_no[row]))
@@ -102,18 +110,27 @@ def read_traf_raw(path: str | Path) -> Boxes:
             f"(x, y, w, h, id per box), found {counts[row]}",
             int(line_no[row]),
         )
-    row = _first(frame < 1)
+    row = _first(frames < 1)
     if row is not None:
         raise DataError(
-            path, f"frame {frame[row]:g} is below 1 (frames are 1-based)", int(line_no[row])
+            path, f"frame {frames[row]} is below 1 (frames are 1-based)", int(line_no[row])
         )
-    row = _first(np.diff(frame) <= 0)
+    row = _first(np.diff(frames) <= 0)
     if row is not None:
         raise DataError(
             path,
-            f"frame {frame[row + 1]:g} does not follow frame {frame[row]:g} of line "
+            f"frame {frames[row + 1]} does not follow frame {frames[row]} of line "
             f"{line_no[row]} (frames must strictly increase)",
             int(line_no[row + 1]),
+        )
+    # The length is the last frame: one far beyond the lines there are would size every
+    # per-frame array of every stage by it (seqinfo.check_length's bound, for a file of lines).
+    if frames[-1] > max(PLAIN_LENGTH, LENGTH_SLACK * len(frames)):
+        raise DataError(
+            path,
+            f"frame {frames[-1]} is far beyond the file's {len(frames)} lines (one a frame): "
+            f"above {PLAIN_LENGTH:,} the last frame may be at most {LENGTH_SLACK} times that",
+            int(line_no[-1]),
         )
 
     n_boxes = count.astype(np.int64)
@@ -121,24 +138,27 @@ def read_traf_raw(path: str | Path) -> Boxes:
     rank = np.arange(len(line_of_box)) - np.repeat(np.cumsum(n_boxes) - n_boxes, n_boxes)
     first_value = starts[line_of_box] + 2 + 5 * rank
     block = values[first_value[:, None] + np.arange(5)]  # (boxes, 5): x, y, w, h, id
-    ids = block[:, 4]
-    bad = _first((ids != np.round(ids)) | (ids < 0))
+    ids, bad, reason = exact_ints(block[:, 4], lambda: np.array(tokens, object)[first_value + 4])
+    if bad is not None:
+        found = tokens[first_value[bad] + 4].strip()
+        raise DataError(path, f"box {rank[bad] + 1}: id {found} {reason}",
+                        int(line_no[line_of_box[bad]]))
+    bad = _first(ids < 0)
     if bad is not None:
         raise DataError(
             path,
-            f"box {rank[bad] + 1}: id {ids[bad]:g} is not an integer >= 0",
+            f"box {rank[bad] + 1}: id {ids[bad]} is not an integer >= 0",
             int(line_no[line_of_box[bad]]),
         )
     bad = _first((block[:, 2] <= 0) | (block[:, 3] <= 0))
     if bad is not None:
         raise DataError(
             path,
-            f"box {rank[bad] + 1} (id {ids[bad]:g}): width and height must be positive, "
+            f"box {rank[bad] + 1} (id {ids[bad]}): width and height must be positive, "
             f"found w={block[bad, 2]:g} h={block[bad, 3]:g}",
             int(line_no[line_of_box[bad]]),
         )
 
-    frames = frame.astype(np.int64)
     absent = np.setdiff1d(np.arange(1, frames[-1] + 1), frames)
     if len(absent):
         warnings.warn(
@@ -150,7 +170,7 @@ def read_traf_raw(path: str | Path) -> Boxes:
         )
     return Boxes(
         frame=frames[line_of_box],
-        id=ids.astype(np.int64),
+        id=ids,
         xywh=block[:, :4].copy(),
         conf=np.ones(len(ids)),
         row=line_of_box,

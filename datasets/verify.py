@@ -18,7 +18,7 @@ from .boxes import Boxes
 from .notices import DataWarning
 from .registry import Dataset, get_dataset
 from .rules import EvalRules
-from .sequence import Sequence
+from .sequence import Sequence, check_sequence_name
 from .textio import DataError
 
 
@@ -128,6 +128,8 @@ def verify(
     sequence is recorded in its report. `fps` overrides the frame rate (TRAF files have none).
     """
     ds = get_dataset(dataset) if isinstance(dataset, str) else dataset
+    for name in sequences or ():
+        check_sequence_name(name)  # a path is a bad argument, not a problem of one sequence
     names = list(sequences) if sequences is not None else ds.sequences(root, split)
     return [verify_sequence(ds, root, name, split, fps) for name in names]
 

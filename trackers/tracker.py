@@ -30,7 +30,7 @@ value depends on its pair only, so both paths see the same bits).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -39,6 +39,18 @@ from scipy.optimize import linear_sum_assignment
 from . import association, kalman, kernels
 from .association import INFEASIBLE, SparseCost
 from .motion.base import MotionModel, MotionState
+from .motion.params import (
+    ANY_FINITE,
+    AT_LEAST_ONE,
+    NON_NEGATIVE,
+    POSITIVE,
+    UNIT,
+    Check,
+    Choice,
+    Range,
+    check_params,
+    declared_types,
+)
 
 STAGES = ("predict", "cost", "assignment", "update")
 ASSOCIATIONS = ("auto", "dense", "sparse")
@@ -46,43 +58,65 @@ DENSE_MAX_PAIRS = 100 * 100  # "auto": tracks x detections up to this take the d
 Cost = np.ndarray | SparseCost
 
 
+MAX_COST = 2.0  # the largest cost a gated pair can have: cosine distance 2 (or 1 - IoU = 1)
+
+
+def _param(default: Any, check: Check) -> Any:
+    """A field with its allowed values beside it (read by `TrackerConfig.__post_init__`)."""
+    return field(default=default, metadata={"check": check})
+
+
 @dataclass(frozen=True)
 class TrackerConfig:
-    """Tracker parameters. Units: frames, box heights, scores as the detector gives them."""
+    """Tracker parameters. Units: frames, box heights, scores as the detector gives them.
 
-    n_init: int = 3  # consecutive matched frames before a track is confirmed (output)
-    max_age: int = 120  # frames a confirmed track may go unmatched before it is deleted
-    gate: float = 3.0  # gating radius around the predicted centre, in predicted box heights
-    max_cost: float = 0.7  # reject matches above this cost (with lambda1 = 0: IoU < 0.3)
-    lambda_appearance: float = 0.0  # lambda1; used only when features are given
-    min_score: float = -np.inf  # detections below are ignored entirely
-    high_score: float | None = None  # if set: only detections >= it start tracks and match
-    #                                   first; the rest (>= min_score) match in a second round
-    low_max_cost: float = 0.4  # cost threshold of that second round (IoU only)
-    birth_score: float | None = None  # detections must score >= it to start a track
-    iou_buffer: float = 0.0  # first round: boxes grown by this fraction of their size on
-    #   every side before IoU (C-BIoU's buffered IoU: irregular motion still overlaps)
-    fuse_score: bool = False  # first round: cost = 1 - IoU * score (ByteTrack's MOT17 option)
-    confirmed_first: bool = False  # ByteTrack's order: confirmed tracks take the high
-    #   detections first, tentative ones get what is left; only tracks matched in the last
-    #   frame (not lost ones) take part in the low-score round
-    output_coasting: bool = False  # also output confirmed tracks predicted without a match
-    output: str = "detection"  # "detection": the matched box; "filter": the Kalman estimate
-    use_numba: bool = True  # numba kernels for the filter and the cost; False: numpy reference
-    motion_max_misses: int | None = 5  # tracks unmatched for longer coast on the filter's
-    #   velocity instead of joining the motion model's joint prediction (None: all join)
-    association: str = "auto"  # "dense" matrix, "sparse" gated pairs, or "auto": dense up to
-    #   DENSE_MAX_PAIRS tracks x detections (the same matches either way)
+    Each field carries its range (`_param`); `__post_init__` checks every field against its
+    annotation and range, since YAML and the command line hand over 1.5, true or .nan as they
+    are (a float max_age or a NaN max_cost would silently change every result).
+    """
+
+    n_init: int = _param(3, AT_LEAST_ONE)  # consecutive matched frames before a track is
+    #   confirmed (output)
+    max_age: int = _param(120, NON_NEGATIVE)  # frames a confirmed track may go unmatched
+    #   before it is deleted
+    gate: float = _param(3.0, POSITIVE)  # gating radius around the predicted centre, in
+    #   predicted box heights
+    max_cost: float = _param(0.7, Range(0.0, MAX_COST))  # reject matches above this cost
+    #   (with lambda1 = 0: IoU < 0.3); MAX_COST accepts every gated pair
+    lambda_appearance: float = _param(0.0, UNIT)  # lambda1; used only when features are given
+    min_score: float = _param(-np.inf, Range(allow_inf=True))  # detections below are ignored
+    #   entirely (-inf: none is)
+    high_score: float | None = _param(None, ANY_FINITE)  # if set: only detections >= it start
+    #   tracks and match first; the rest (>= min_score) match in a second round
+    low_max_cost: float = _param(0.4, UNIT)  # cost threshold of that second round (IoU only:
+    #   1 - IoU is in [0, 1])
+    birth_score: float | None = _param(None, ANY_FINITE)  # detections must score >= it to
+    #   start a track
+    iou_buffer: float = _param(0.0, NON_NEGATIVE)  # first round: boxes grown by this fraction
+    #   of their size on every side before IoU (C-BIoU's buffered IoU: irregular motion still
+    #   overlaps)
+    fuse_score: bool = _param(False, None)  # first round: cost = 1 - IoU * score (ByteTrack's
+    #   MOT17 option)
+    confirmed_first: bool = _param(False, None)  # ByteTrack's order: confirmed tracks take the
+    #   high detections first, tentative ones get what is left; only tracks matched in the
+    #   last frame (not lost ones) take part in the low-score round
+    output_coasting: bool = _param(False, None)  # also output confirmed tracks predicted
+    #   without a match
+    output: str = _param("detection", Choice(("detection", "filter")))  # "detection": the
+    #   matched box; "filter": the Kalman estimate
+    use_numba: bool = _param(True, None)  # numba kernels for the filter and the cost; False:
+    #   numpy reference
+    motion_max_misses: int | None = _param(5, NON_NEGATIVE)  # tracks unmatched for longer
+    #   coast on the filter's velocity instead of joining the motion model's joint prediction
+    #   (None: all join)
+    association: str = _param("auto", Choice(ASSOCIATIONS))  # "dense" matrix, "sparse" gated
+    #   pairs, or "auto": dense up to DENSE_MAX_PAIRS tracks x detections (the same matches
+    #   either way)
 
     def __post_init__(self) -> None:
-        if self.n_init < 1 or self.max_age < 0:
-            raise ValueError("n_init must be >= 1 and max_age >= 0")
-        if not 0 <= self.lambda_appearance <= 1:
-            raise ValueError("lambda_appearance must be in [0, 1]")
-        if self.output not in ("filter", "detection"):
-            raise ValueError("output must be 'filter' or 'detection'")
-        if self.association not in ASSOCIATIONS:
-            raise ValueError(f"association must be one of {ASSOCIATIONS}")
+        checks = {f.name: f.metadata.get("check") for f in fields(self)}
+        check_params("", declared_types(TrackerConfig), checks,
+                     {name: getattr(self, name) for name in checks})
 
 
 def gated_cost_numpy(predicted: np.ndarray, centres: np.ndarray, heights: np.ndarray,

@@ -1,20 +1,27 @@
 """`harness`: the command line, one module per command; shared flags live in `options`.
 
 Exit codes: 0 success, 2 bad input (message on stderr, nothing half-written), 1 a check failed
-(`regress` out of bounds, `datasets verify` found problems). Command modules import their
-heavy dependencies inside the command, so the thread variables of tracking commands are set
-before numpy loads.
+(`regress` out of bounds, `datasets verify` found problems) or a run's executor could not go on
+(a Dask cluster with no worker for $ROADTRACK_DASK_WORKER_TIMEOUT s, its scheduler gone, a
+worker process killed), 130 Ctrl-C and 143 SIGTERM (128 + the signal, the shell's convention):
+a stopped run keeps its complete units, and one line on stderr says how many and that the
+same command resumes. Command modules import their heavy dependencies inside the command, so
+the thread variables of tracking commands are set before numpy loads.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 import warnings
 from collections.abc import Sequence as Seq
 
+from roadtrack.harness.runs.executors import ExecutorLost, terminate_as_interrupt
+
 EXIT_BAD_INPUT = 2
+EXIT_FAILED = 1
 # Modules in the order `harness --help` lists their commands.
 COMMAND_MODULES = ("datasets", "score", "run", "detect", "bench", "demo", "table", "regress",
                    "render")
@@ -52,6 +59,7 @@ def main(argv: Seq[str] | None = None) -> int:
         from roadtrack.harness.runs.threads import set_thread_variables
 
         set_thread_variables()  # workers inherit them; timed passes also pin_threads()
+        terminate_as_interrupt()  # SIGTERM stops a run as Ctrl-C does
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
@@ -60,6 +68,14 @@ def main(argv: Seq[str] | None = None) -> int:
     except ValueError as exc:  # DataError and ConfigError are ValueErrors
         print(f"harness {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ExecutorLost as exc:  # says what is complete and that a rerun resumes
+        print(f"harness {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM raised as Interrupted
+        # A run's phase says what it keeps; stopped anywhere else, nothing is half-written.
+        line = str(exc) if exc.args else "interrupted; run the same command again to resume"
+        print(f"harness {args.command}: {line}", file=sys.stderr)
+        return 128 + getattr(exc, "signum", signal.SIGINT)
 
 
 if __name__ == "__main__":  # pragma: no cover

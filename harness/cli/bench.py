@@ -21,11 +21,11 @@ ACCEPTS = {
     "scorer": {"data_root", "repeats", "json"},
     "scaling": {"motion", "motion_param", "tracker_param", "repeats", "agents", "frames",
                 "plot", "seed", "detections", "config", "cache_dir", "no_cache", "json",
-                "executor", "workers", "scheduler", "no_progress", "out"},
+                "executor", "workers", "scheduler", "no_progress", "out", "max_units"},
     "motion": {"motion", "motion_param", "tracker_param", "repeats", "dataset", "split",
                "sequences", "preset", "detections", "min_score", "embedder", "weights", "seed",
                "fps", "config", "data_root", "cache_dir", "no_cache", "json", "executor",
-               "workers", "scheduler", "no_progress", "out"},
+               "workers", "scheduler", "no_progress", "out", "max_units"},
     "stage": {"detections", "embedder", "weights", "seed", "dataset", "split", "sequences",
               "preset", "batch_sizes", "repeats", "config", "data_root", "json"},
 }

@@ -22,13 +22,14 @@ def add(sub: argparse._SubParsersAction) -> None:
     vp.add_argument("--split", default="train", choices=["train", "test"])
     vp.add_argument("--sequences", type=options.csv_list, help="comma-separated sequence names")
     options.add_data(vp)
-    vp.add_argument("--fps", type=float, help="frame rate where the files have none "
-                    "(TRAF; default: the config's, else 30)")
+    vp.add_argument("--fps", type=options.positive_float, help="frame rate where the files "
+                    "have none (TRAF; default: the config's, else 30)")
     options.add_json(vp, "the report")
     ep = dsub.add_parser("export-traf", help="write TRAF's raw gt in MOTChallenge layout "
                          "(<out>/TRAF/train/<SEQ>/{gt/gt.txt, seqinfo.ini})")
     options.add_data(ep)
-    ep.add_argument("--fps", type=float, help="frame rate to record (default: config, else 30)")
+    ep.add_argument("--fps", type=options.positive_float,
+                    help="frame rate to record (default: config, else 30)")
     ep.add_argument("--out", required=True, help="data root to write TRAF/train/ under")
     sp = dsub.add_parser("export-synth", help="write a synthetic scene in MOTChallenge layout "
                          "(<out>/SYNTH/train/<SEQ>/{gt/gt.txt, seqinfo.ini[, img1/]}); run on "

@@ -14,7 +14,8 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--embedder", help="also compute appearance features (cnn, hist)")
     p.add_argument("--weights", help="weights file of the detector (maskrcnn)")
     p.add_argument("--seed", type=int, default=0, help="seed of simulated detections")
-    p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
+    p.add_argument("--fps", type=options.positive_float,
+                   help="frame rate where the files have none (TRAF)")
     options.add_cache(p, no_cache=False)
     options.add_data(p)
     p.set_defaults(func=cmd_detect)
@@ -73,11 +74,15 @@ def cmd_cache(args: argparse.Namespace) -> int:
     entries = cache.entries()
     now = time.time()
     for e in entries:
-        source = e.key.get("source") or e.key.get("embedder") or {}
-        name = source.get("detector") or source.get("embedder") or "?"
-        seq = e.key.get("sequence", "")
+        key = e.key if isinstance(e.key, dict) else {}
+        source = key.get("source") or key.get("embedder")
+        source = source if isinstance(source, dict) else {}
+        name = "corrupt" if e.corrupt else str(source.get("detector") or source.get("embedder")
+                                               or "?")
+        seq = str(key.get("sequence", ""))
         print(f"{e.kind:<10} {e.hash}  {seq:<18} {name:<12} {e.bytes / 1024:8.1f} KiB  "
-              f"{(now - e.created) / 3600:6.1f} h ago")
+              f"{(now - e.created) / 3600:6.1f} h ago"
+              + (f"  ({e.corrupt}; harness cache clear removes it)" if e.corrupt else ""))
     print(f"{len(entries)} entries in {cache.root}")
     if args.json:
         write_text_atomic(args.json, json.dumps([e.__dict__ for e in entries], indent=1,

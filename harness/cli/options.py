@@ -16,17 +16,74 @@ def csv_list(text: str) -> list[str]:
     return [s.strip() for s in text.split(",") if s.strip()]
 
 
+def _items(text: str) -> list[str]:
+    """Split at the commas outside brackets and quotes, so 'type_params={car: {tau: 5,
+    phi: 9}}' stays one item (and 'max_age=[60,120]' one item, refused as a grid)."""
+    items, depth, quote, start = [], 0, "", 0
+    for i, c in enumerate(text):
+        if quote:
+            quote = "" if c == quote else quote
+        elif c in "'\"" and text[:i].rstrip()[-1:] in ("=", ",", "[", "{", ":", ""):
+            quote = c  # a quoted YAML scalar (an apostrophe inside a word is no quote)
+        elif c in "[{":
+            depth += 1
+        elif c in "]}":
+            depth = max(depth - 1, 0)
+        elif c == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    items.append(text[start:])
+    return [s.strip() for s in items if s.strip()]
+
+
 def key_values(text: str) -> dict[str, Any]:
-    """'a=1,b=x' -> {'a': 1, 'b': 'x'} (values read as YAML scalars)."""
+    """'a=1,b=x' -> {'a': 1, 'b': 'x'} (values read as YAML scalars).
+
+    Bad input is an argparse error naming the item (exit 2), never a YAML traceback. A list
+    is refused: on the command line it would be a parameter grid, and grids belong in a
+    config file, where their variants are named (docs/experiments.md).
+    """
     import yaml
 
     out = {}
-    for item in csv_list(text):
+    for item in _items(text):
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {item!r}")
-        out[key.strip()] = yaml.safe_load(value)
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or type(exc).__name__
+            raise argparse.ArgumentTypeError(f"{item!r}: {value!r} is not a YAML value "
+                                             f"({problem})") from None
+        if isinstance(parsed, list):
+            raise argparse.ArgumentTypeError(
+                f"{item!r}: a list is a parameter grid; grids belong in a config file "
+                "(experiments.<name>.tracker or .params, docs/experiments.md)")
+        if key.strip() in out:
+            raise argparse.ArgumentTypeError(f"{key.strip()!r} is given twice")
+        out[key.strip()] = parsed
     return out
+
+
+def finite_float(text: str) -> float:
+    """A number flag: nan and inf are errors (a NaN threshold silently keeps nothing)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
 
 
 def flag(dest: str) -> str:
@@ -64,12 +121,13 @@ def add_detections(p: argparse.ArgumentParser) -> None:
                    "gt-noise[:PRESET] (simulated from gt: maskrcnn-like, clean, noisy), hog, "
                    "maskrcnn; default: the config's, else public where the sequence has det/, "
                    "else gt-noise")
-    p.add_argument("--min-score", type=float, help="drop detections scoring below this")
+    p.add_argument("--min-score", type=finite_float, help="drop detections scoring below this")
     p.add_argument("--embedder", help="appearance features for the tracker's cosine term "
                    "(cnn, hist); weight it with --tracker-param lambda_appearance=0.3")
     p.add_argument("--weights", help="weights file of the detector (maskrcnn)")
     p.add_argument("--seed", type=int, help="seed of simulated detections (default 0)")
-    p.add_argument("--fps", type=float, help="frame rate where the files have none (TRAF)")
+    p.add_argument("--fps", type=positive_float, help="frame rate where the files have none "
+                   "(TRAF)")
 
 
 def add_cache(p: argparse.ArgumentParser, no_cache: bool = True) -> None:
@@ -105,6 +163,8 @@ def add_executor(p: argparse.ArgumentParser, default: str = "process",
     if fresh:
         p.add_argument("--fresh", action="store_true", help="rerun units already complete")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--max-units", type=int, help="refuse to run more units than this "
+                   "(default 500, harness/runs/execute.py): a grid typo can expand to thousands")
     p.add_argument("--out", default=DEFAULT_RUNS, help="folder the run folders go under "
                    f"(<out>/<config>-<hash>/; default {DEFAULT_RUNS})")
 

@@ -185,10 +185,14 @@ def roots(args: argparse.Namespace, config: Config) -> tuple[Path, Path | None]:
 
 def run_options(args: argparse.Namespace, only: tuple[str, ...] | None = None,
                 fresh: bool | None = None, score: bool = True) -> RunOptions:
-    from roadtrack.harness.runs.execute import RunOptions
+    import sys
+
+    from roadtrack.harness.runs.execute import MAX_UNITS, RunOptions
 
     return RunOptions(args.executor, args.workers, args.scheduler, not args.no_progress,
-                      getattr(args, "fresh", False) if fresh is None else fresh, only, score)
+                      getattr(args, "fresh", False) if fresh is None else fresh, only, score,
+                      MAX_UNITS if args.max_units is None else args.max_units,
+                      lambda line: print(line, file=sys.stderr))
 
 
 def execute(args: argparse.Namespace, config: Config, only: tuple[str, ...] | None = None,

@@ -13,6 +13,10 @@ the bottom-right); a box with nothing left inside the image (or non-finite) give
   `random_init=True` (seeded; tests only); or `model=PATH`: a TorchScript file (`torch.jit.load`)
   mapping (B, 3, 128, 64) normalised crops to (B, d). `fingerprint()` carries the sha256 of
   whichever file is used, not its path.
+  A TorchScript model is code: `torch.jit.load` executes it, and `weights_only` (which keeps
+  the ResNet weights files to tensors) does not cover it. So it is loaded only from the path
+  given as `model=PATH` (an existing regular file; no default, no search path, no environment
+  fallback) and only with the bytes hashed when the embedder was made (`torchscript.py`).
 - `hist`: an HSV histogram (`cv2.calcHist`, `bins` for H, S, V over OpenCV's ranges H [0, 180),
   S and V [0, 256)), flattened; offline, no weights.
 """
@@ -26,6 +30,7 @@ import numpy as np
 
 from roadtrack.harness.detection.base import Embedder
 from roadtrack.harness.detection.maskrcnn import resolve_device, seeded_model
+from roadtrack.harness.detection.torchscript import load_torchscript, torchscript_file
 from roadtrack.harness.detection.weights import file_sha256, load_into, resolve_weights
 
 CROP_HW = (128, 64)
@@ -95,8 +100,10 @@ class CNNEmbedder(Embedder):
         self.seed = int(seed)
         self.device = resolve_device(device)
         self.batch_size = int(batch_size)
-        if model is not None:
-            self._file = resolve_weights(f"{self.name} model", model, "re-ID model")
+        self._model_sha256: str | None = None
+        if model is not None:  # never resolve_weights: no fallback may pick a program to run
+            self._file = torchscript_file(f"{self.name} model", model)
+            self._model_sha256 = file_sha256(self._file)
         elif random_init:
             self._file = None
         else:
@@ -107,10 +114,10 @@ class CNNEmbedder(Embedder):
 
     def fingerprint(self) -> dict[str, Any]:
         out = super().fingerprint()
-        digest = None if self._file is None else f"sha256:{file_sha256(self._file)}"
-        if self.model is not None:
-            out["model"], out["backbone"] = digest, None
+        if self._model_sha256 is not None:  # the bytes that will be loaded, not the file now
+            out["model"], out["backbone"] = f"sha256:{self._model_sha256}", None
         else:
+            digest = None if self._file is None else f"sha256:{file_sha256(self._file)}"
             out["weights"] = digest or f"random-init-{self.seed}"
         return out
 
@@ -123,13 +130,9 @@ class CNNEmbedder(Embedder):
     def _build(self):
         import torch
 
-        if self.model is not None:
-            try:
-                net = torch.jit.load(str(self._file), map_location=self.device)
-            except Exception as exc:  # any unreadable file: one clear message
-                raise ValueError(f"{self.name}: cannot load TorchScript model {self._file}: "
-                                 f"{exc}") from exc
-            return net.eval()
+        if self._model_sha256 is not None:
+            return load_torchscript(f"{self.name} model", self._file, self._model_sha256,
+                                    self.device).eval()
         import torchvision.models as tvm
 
         def build():

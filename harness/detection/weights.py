@@ -5,6 +5,12 @@ Order: an explicit path (`--weights PATH`, which must exist), else the torchvisi
 `$TORCH_HOME` moves it), else an error that says where to put the file. Models are built with
 `weights=None, weights_backbone=None` and load the state dict from the resolved file themselves.
 `file_sha256` hashes the file for the cache key (memoised per path, size and mtime).
+
+The fallback is safe only because these files are read as tensors: `load_state_dict` uses
+`torch.load(weights_only=True)`, which refuses pickled code and TorchScript archives. A
+TorchScript model (`torch.jit.load`, which executes the model's code and which `weights_only`
+does not cover) never comes through `resolve_weights`: it has no fallback and is loaded only
+from an explicit path (`torchscript.py`).
 """
 
 from __future__ import annotations

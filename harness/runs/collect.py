@@ -7,7 +7,6 @@ resumed or distributed run scores exactly as one that ran straight through.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
@@ -16,7 +15,7 @@ from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.runs.config import Config
 from roadtrack.harness.runs.experiments import Unit, variants
-from roadtrack.harness.runs.units import file_sha256, load_sequence
+from roadtrack.harness.runs.units import file_sha256, load_sequence, read_record
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED, SequenceInput, score
 
 KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
@@ -29,10 +28,10 @@ TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "sequen
 
 
 def _record(unit: Unit) -> dict[str, Any]:
-    record = json.loads(Path(unit.record).read_text(encoding="utf-8"))
-    if record.get("outputs_sha256") != file_sha256(unit.outputs):
-        raise DataError(unit.outputs, f"{unit.key}: outputs differ from its record; rerun with "
-                                      "--fresh")
+    record = read_record(unit)
+    if record is None or record["outputs_sha256"] != file_sha256(unit.outputs):
+        raise DataError(unit.record, f"{unit.key}: record incomplete or outputs differ from "
+                                     "it; rerun with --fresh")
     return record
 
 

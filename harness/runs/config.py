@@ -16,6 +16,7 @@ not set falls back to the built-in thresholds below, then to `TrackerConfig`'s d
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,10 @@ from roadtrack.datasets.textio import DataError
 from roadtrack.harness.runs.experiments import Experiment, parse_experiments, parse_tables
 from roadtrack.harness.runs.schema import (
     ConfigError,
+    DuplicateKeyError,
+    UniqueKeyLoader,
     check_grid,
+    duplicate_key_name,
     expect,
     key_lines,
     line_of,
@@ -103,11 +107,15 @@ def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
     fps = options.get("fps")
     if fps is not None:
         expect(path, f"{where}.fps", fps, (int, float), "a number")
-        if fps <= 0:
-            raise ConfigError(path, f"{where}.fps: must be positive, found {fps}", f"{where}.fps")
+        if not 0 < fps < math.inf:  # NaN fails too
+            raise ConfigError(path, f"{where}.fps: must be a finite number > 0, found {fps}",
+                              f"{where}.fps")
     min_score = options.get("min_score")
     if min_score is not None:
         expect(path, f"{where}.min_score", min_score, (int, float), "a number")
+        if math.isnan(min_score):  # every comparison with NaN is false: no detection kept
+            raise ConfigError(path, f"{where}.min_score: must be a number, found NaN",
+                              f"{where}.min_score")
     detections = options.get("detections")
     if detections is not None:
         expect(path, f"{where}.detections", detections, (str,), "public[:FILE] or gt-noise")
@@ -130,7 +138,11 @@ def load_config(path: str | Path | None) -> Config:
         raise DataError(path, "config file not found")
     text = path.read_text(encoding="utf-8")
     try:
-        data = yaml.safe_load(text) or {}
+        data = yaml.load(text, Loader=UniqueKeyLoader) or {}  # a SafeLoader
+    except DuplicateKeyError as exc:
+        name = duplicate_key_name(key_lines(text), exc)
+        raise DataError(path, f"duplicate key {name!r} (lines {exc.first} and {exc.second}): "
+                              "YAML would silently keep only the later one", exc.second) from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = None if line is None else line + 1

@@ -7,6 +7,7 @@ one variant on one sequence: the grain of parallelism, resumption and timing.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -88,6 +89,7 @@ class Unit:
     frames: int
     outputs: str  # the output file
     record: str  # the unit's JSON record, written last
+    inputs: str = ""  # fingerprint of the sequence's data (gt, det files, frames, meta)
 
     @property
     def key(self) -> str:
@@ -135,6 +137,19 @@ def _optional(path: Path, key: str, value: Any, types: tuple[type, ...], what: s
     return None if value is None else expect(path, key, value, types, what)
 
 
+def _embedder(path: Path, key: str, value: Any) -> str | None:
+    """A registered embedder's name (or None): a typo otherwise fails only when a run starts
+    computing features."""
+    from roadtrack.harness.detection.base import EMBEDDERS  # the package registers them
+
+    if _optional(path, key, value, (str,), "a name") is None:
+        return None
+    if value not in EMBEDDERS:
+        raise ConfigError(path, f"{key}: unknown embedder {value!r}; known: "
+                                f"{', '.join(sorted(EMBEDDERS))}", key)
+    return value
+
+
 def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
     where = f"experiments.{name}"
     expect(path, where, data, (dict,), "a mapping")
@@ -178,6 +193,12 @@ def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
         raise ConfigError(path, f"{where}.repeats: must be at least 1", f"{where}.repeats")
     min_score = _optional(path, f"{where}.min_score", data.get("min_score"), (int, float),
                           "a number")
+    if min_score is not None and math.isnan(min_score):  # NaN keeps no detection at all
+        raise ConfigError(path, f"{where}.min_score: must be a number, found NaN",
+                          f"{where}.min_score")
+    seed = expect(path, f"{where}.seed", data.get("seed", 0), (int,), "a whole number")
+    if seed < 0:  # numpy's generators refuse it, but only deep in a run
+        raise ConfigError(path, f"{where}.seed: must be >= 0, found {seed}", f"{where}.seed")
     return Experiment(
         name=name, dataset=dataset[0],
         label=_optional(path, f"{where}.label", data.get("label"), (str,), "text") or name,
@@ -186,8 +207,7 @@ def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
         missing=missing, motion=motion,
         detections=detections,
         min_score=None if min_score is None else float(min_score),
-        seed=expect(path, f"{where}.seed", data.get("seed", 0), (int,), "a whole number"),
-        embedder=_optional(path, f"{where}.embedder", data.get("embedder"), (str,), "a name"),
+        seed=seed, embedder=_embedder(path, f"{where}.embedder", data.get("embedder")),
         weights=_optional(path, f"{where}.weights", data.get("weights"), (str,), "a file path"),
         repeats=repeats, params={k: dict(v) for k, v in params.items()}, tracker=dict(tracker),
     )

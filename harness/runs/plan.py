@@ -2,6 +2,8 @@
 
 `results/runs/<id>/` (docs/experiments.md): the id hashes the resolved config and the code,
 so the same config on the same code resumes where it stopped, and nothing else mixes in.
+Each unit also carries the fingerprint of its sequence's data (`input_fingerprint`), checked
+against its record: data changed in place reruns the units that read it.
 Every parameter is resolved here, once, by one precedence (docs/experiments.md): detections
 (the experiment's, else the dataset's option, else public where the sequence has det files,
 else gt-noise), min_score, motion and tracker parameters (`variants`).
@@ -15,7 +17,10 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from roadtrack.datasets.registry import get_dataset
+from roadtrack.datasets.sequence import Sequence
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.detection.stage import default_detections
 from roadtrack.harness.runs.config import Config
@@ -70,9 +75,38 @@ def _sequences(exp: Experiment, root: Path) -> tuple[list[str], list[str]]:
     return [s for s in exp.sequences if s not in absent], notes
 
 
+def _digest_file(digest: Any, path: Path) -> None:
+    digest.update(f"{path.name}\0{path.stat().st_size}\0".encode())
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+
+
+def input_fingerprint(seq: Sequence) -> str:
+    """What a unit's numbers depend on in the data: the gt as loaded (so raw TRAF and
+    generated synth count too), every det file's bytes, the frames (name, size and mtime:
+    hashing every image each plan would cost seconds a sequence; the detection cache hashes
+    their bytes) and the meta data."""
+    digest = hashlib.sha256()
+    info = seq.info
+    digest.update(f"{info.length}\0{info.width}\0{info.height}\0{info.fps}\0".encode())
+    if seq.gt is not None:
+        for column in (seq.gt.frame, seq.gt.id, seq.gt.xywh, seq.gt.conf, seq.gt.cls,
+                       seq.gt.vis):
+            digest.update(np.ascontiguousarray(column).tobytes())
+    if seq.folder is not None:
+        for name in seq.det_files():
+            _digest_file(digest, seq.folder / "det" / name)
+    for image in seq.images:
+        stat = image.stat()
+        digest.update(f"{image.name}\0{stat.st_size}\0{stat.st_mtime_ns}\0".encode())
+    return digest.hexdigest()[:16]
+
+
 def plan(config: Config, root: Path, cache_dir: Path | None
          ) -> tuple[list[Unit], dict[str, list[str]]]:
     """Every unit of the config, in a fixed order; their files relative to the run folder."""
+    load_sequence.cache_clear()  # a run reads the data as it is now, not as a past run saw it
     units, notes = [], {}
     for name, exp in config.experiments.items():
         sequences, notes[name] = _sequences(exp, root)
@@ -90,6 +124,7 @@ def plan(config: Config, root: Path, cache_dir: Path | None
                 continue
             spec = (exp.detections or config.options(exp.dataset).detections
                     or default_detections(seq))
+            inputs = input_fingerprint(seq)
             for variant in grid:
                 out = (Path("outputs") / name / slug(variant.name)
                        / f"{seq.benchmark}-{exp.split}" / "roadtrack" / "data" / f"{seq_name}.txt")
@@ -102,6 +137,7 @@ def plan(config: Config, root: Path, cache_dir: Path | None
                     tracker_params=variant.tracker_params, repeats=exp.repeats,
                     frames=seq.info.length, outputs=str(out),
                     record=str(Path("units") / f"{name}__{slug(variant.name)}__{seq_name}.json"),
+                    inputs=inputs,
                 ))
     return units, notes
 

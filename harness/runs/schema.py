@@ -27,6 +27,42 @@ class ConfigError(DataError):
         return (type(self), (self.path, self.reason, self.key))
 
 
+class DuplicateKeyError(yaml.YAMLError):
+    """A mapping that gives one key twice, with the 1-based lines of both."""
+
+    def __init__(self, key: Any, first: int, second: int) -> None:
+        super().__init__(f"duplicate key {key!r} (lines {first} and {second})")
+        self.key, self.first, self.second = key, first, second
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice in one mapping. Plain YAML keeps the last
+    one silently, so an experiment or a parameter defined twice would drop the other."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:  # before merges (<<) are flattened: those may override
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+                continue
+            key = self.construct_object(key_node)
+            line = key_node.start_mark.line + 1
+            try:
+                if key in seen:
+                    raise DuplicateKeyError(key, seen[key], line)
+            except TypeError:  # unhashable: the base constructor says so
+                continue
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def duplicate_key_name(lines: dict[str, int], error: DuplicateKeyError) -> str:
+    """The dotted name of the duplicated key (`experiments.e`), found by its first line."""
+    for dotted, line in lines.items():
+        if line == error.first and dotted.rpartition(".")[2] == str(error.key):
+            return dotted
+    return str(error.key)
+
+
 def key_lines(text: str) -> dict[str, int]:
     """Dotted key -> 1-based line of that key in a YAML text (`a.b`, `a.list.0`)."""
     lines: dict[str, int] = {}
@@ -100,7 +136,10 @@ def check_grid(path: Path, key: str, values: dict[str, Any], build: Callable[...
         try:
             build(**point)
         except (TypeError, ValueError) as exc:
-            raise ConfigError(path, f"{key}: {exc}", key) from None
+            # A ParamError names its parameter: point at that key's line, not the section's.
+            param = getattr(exc, "param", None)
+            where = f"{key}.{param}" if param in values else key
+            raise ConfigError(path, f"{key}: {exc}", where) from None
 
 
 def tracker_section(path: Path, where: str, value: Any) -> dict[str, Any]:

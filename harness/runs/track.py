@@ -10,6 +10,7 @@ the time spent in the tracker's four stages, measured inside `RoadTrack.update` 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -125,21 +126,28 @@ def _same_outputs(a: Boxes, b: Boxes) -> bool:
 
 def time_passes(trackers: list[RoadTrack], name: str, detections: Boxes, length: int,
                 features: np.ndarray | None = None, repeats: int = 1,
-                labels: list[str] | None = None) -> list[Timing]:
+                labels: list[str] | None = None,
+                on_done: Callable[[int, Timing], None] | None = None) -> list[Timing]:
     """Time every tracker on the same detections: a warm-up pass each (numba's cached kernels
     load, caches fill), then `repeats` round-robin rounds. Passes of one tracker must give
-    identical outputs: the tracker is deterministic, so a difference is a bug."""
+    identical outputs: the tracker is deterministic, so a difference is a bug. `on_done(i,
+    timing)` is called as soon as tracker i's last pass is done (its unit can be saved then,
+    so an interrupt loses as little as the round-robin allows)."""
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
     pin_threads()
     for tracker in trackers:
         track_sequence(tracker, name, detections, length, features)  # warm-up, untimed
     passes: list[list[TrackResult]] = [[] for _ in trackers]
-    for _ in range(repeats):
-        for tracker, own in zip(trackers, passes, strict=True):
+    timings: list[Timing] = []
+    for round_ in range(repeats):
+        for i, (tracker, own) in enumerate(zip(trackers, passes, strict=True)):
             own.append(track_sequence(tracker, name, detections, length, features))
-    for i, own in enumerate(passes):
-        if not all(_same_outputs(own[0].outputs, other.outputs) for other in own[1:]):
-            label = labels[i] if labels else f"{name}, tracker {i}"
-            raise RuntimeError(f"{label}: repeated passes gave different outputs")
-    return [Timing(tuple(own)) for own in passes]
+            if round_ == repeats - 1:
+                if not all(_same_outputs(own[0].outputs, other.outputs) for other in own[1:]):
+                    label = labels[i] if labels else f"{name}, tracker {i}"
+                    raise RuntimeError(f"{label}: repeated passes gave different outputs")
+                timings.append(Timing(tuple(own)))
+                if on_done is not None:
+                    on_done(i, timings[-1])
+    return timings

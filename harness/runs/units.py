@@ -57,16 +57,31 @@ def file_sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def is_complete(unit: Unit) -> bool:
-    """The record exists and the outputs it describes are the ones on disk."""
-    record = Path(unit.record)
-    if not record.is_file() or not Path(unit.outputs).is_file():
-        return False
+# What collect() and the reports read from a record: one missing means the unit is not done.
+RECORD_KEYS = ("unit", "frames", "detections", "detections_caption", "detection_params",
+               "outputs", "outputs_sha256", "inputs", "fps", "fps_runs", "fps_floor",
+               "tracker_s", "tracker_floor_s", "repeats", "latency_ms", "stages_ms")
+
+
+def read_record(unit: Unit) -> dict[str, Any] | None:
+    """The unit's record if it is whole: a JSON object with every key; None otherwise."""
     try:
-        data = json.loads(record.read_text(encoding="utf-8"))
+        data = json.loads(Path(unit.record).read_text(encoding="utf-8"))
     except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or any(k not in data for k in RECORD_KEYS):
+        return None
+    return data
+
+
+def is_complete(unit: Unit) -> bool:
+    """The record is whole, was made from the inputs on disk now (their fingerprint), and the
+    outputs it describes are the ones on disk. Anything else runs again."""
+    if not Path(unit.outputs).is_file():
         return False
-    return data.get("outputs_sha256") == file_sha256(unit.outputs)
+    data = read_record(unit)
+    return (data is not None and data["inputs"] == unit.inputs
+            and data["outputs_sha256"] == file_sha256(unit.outputs))
 
 
 def detect_unit(unit: Unit) -> str:
@@ -96,7 +111,7 @@ def _record(unit: Unit, timing: Timing, n_dets: int, detector: Detector,
         "sequence": unit.sequence, "detections": n_dets,
         "detections_caption": caption(detector), "detection_params": stage.key["source"],
         "outputs": str(Path(unit.outputs).relative_to(Path(unit.record).parents[1])),
-        "outputs_sha256": file_sha256(unit.outputs),
+        "outputs_sha256": file_sha256(unit.outputs), "inputs": unit.inputs,
         **timing.summary(),
     }
     write_text_atomic(unit.record, json.dumps(record, indent=1, default=str) + "\n")
@@ -115,15 +130,24 @@ def run_group(group: tuple[Unit, ...]) -> list[dict[str, Any]]:
         raise ValueError("a group is the units of one experiment on one sequence")
     seq, detector, dets, features, stage = _detections(unit, unit.min_score)
     trackers = [make_tracker(u.motion, u.motion_params, u.tracker_params) for u in group]
-    timings = time_passes(trackers, unit.sequence, dets, seq.info.length, features,
-                          unit.repeats, [u.key for u in group])
-    return [_record(u, t, len(dets), detector, stage)
-            for u, t in zip(group, timings, strict=True)]
+    records: list[dict[str, Any]] = []
+
+    def save(i: int, timing: Timing) -> None:  # each unit's files as soon as it is done
+        records.append(_record(group[i], timing, len(dets), detector, stage))
+
+    time_passes(trackers, unit.sequence, dets, seq.info.length, features, unit.repeats,
+                [u.key for u in group], on_done=save)
+    return records
 
 
-def groups_of(units: list[Unit]) -> list[tuple[Unit, ...]]:
-    """Units by (experiment, sequence), in their first unit's order."""
+# Variants of one sequence timed together, at most: the round-robin keeps their ratios within
+# a group, and a grid of hundreds of variants still saves (and resumes) a group at a time.
+GROUP_LIMIT = 8
+
+
+def groups_of(units: list[Unit], limit: int = GROUP_LIMIT) -> list[tuple[Unit, ...]]:
+    """Units by (experiment, sequence), in their first unit's order, `limit` at most a group."""
     out: dict[tuple[str, str], list[Unit]] = {}
     for u in units:
         out.setdefault((u.experiment, u.sequence), []).append(u)
-    return [tuple(g) for g in out.values()]
+    return [tuple(g[i:i + limit]) for g in out.values() for i in range(0, len(g), limit)]

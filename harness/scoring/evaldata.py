@@ -111,13 +111,24 @@ def _relabel(ids: np.ndarray) -> tuple[np.ndarray, int]:
     return inverse.astype(np.int64), len(unique)
 
 
-def _check_unique(frames: np.ndarray, ids: np.ndarray, what: str, name: str) -> None:
-    key = frames.astype(np.int64) * (int(ids.max(initial=0)) + 1) + ids
-    unique, counts = np.unique(key, return_counts=True)
-    if (counts > 1).any():
-        k = unique[counts > 1][0]
-        frame, ident = divmod(int(k), int(ids.max(initial=0)) + 1)
-        raise ValueError(f"{name}: {what} has id {ident} more than once in frame {frame}")
+def _check_unique(boxes: Boxes, what: str, name: str) -> None:
+    """Refuse an id twice in one frame, naming the frame, the id and the rows it came from.
+
+    Sorting (frame, id) pairs, rather than packing them into one int64 key, cannot overflow:
+    ids come from files and may be as large as int64 allows.
+    """
+    if len(boxes) < 2:
+        return
+    frames, ids = boxes.frame, boxes.id
+    order = np.lexsort((ids, frames))
+    same = np.flatnonzero((np.diff(frames[order]) == 0) & (np.diff(ids[order]) == 0))
+    if len(same):
+        first, second = int(order[same[0]]), int(order[same[0] + 1])
+        rows = sorted(int(boxes.row[i]) for i in (first, second))
+        where = (f" (data rows {rows[0] + 1} and {rows[1] + 1} of its file, blank lines not "
+                 "counted)" if rows[0] >= 0 else "")
+        raise ValueError(f"{name}: {what} has id {ids[first]} more than once in frame "
+                         f"{frames[first]}{where}")
 
 
 def scored_gt(gt: Boxes, rules: EvalRules) -> np.ndarray:
@@ -133,7 +144,7 @@ def prepare(gt: Boxes, tracker: Boxes, rules: EvalRules, length: int, name: str 
     for boxes, what in ((gt, "ground truth"), (tracker, "tracker output")):
         if len(boxes) and (boxes.frame.min() < 1 or boxes.frame.max() > length):
             raise ValueError(f"{name}: {what} has frames outside 1..{length}")
-        _check_unique(boxes.frame, boxes.id, what, name)
+        _check_unique(boxes, what, name)
     if rules.distractor_classes:
         tracker = tracker.select(~_distractor_matches(gt, tracker, rules, length))
     gt = gt.select(scored_gt(gt, rules))

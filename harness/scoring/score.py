@@ -7,9 +7,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.folders import split_folder_named
 from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.registry import open_folder
 from roadtrack.datasets.rules import EvalRules, rules_for
+from roadtrack.datasets.sequence import check_sequence_name
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.scoring.evaldata import prepare
 from roadtrack.harness.scoring.metrics.base import Metric, Raw
@@ -96,6 +98,20 @@ class FolderInputs:
     server_only: list[str]
 
 
+def _train_without_gt(folder: Path) -> DataError:
+    """A train sequence must have gt to be scored: leaving it out would change COMBINED."""
+    gt_file = folder / "gt" / "gt.txt"
+    why = ("its split folder is named train" if split_folder_named(folder)
+           else "it has a gt/ folder")
+    state = "gt/ folder not found" if not gt_file.parent.exists() else "gt/gt.txt not found"
+    return DataError(
+        gt_file,
+        f"{state}: {folder.name} is a train sequence ({why}), so it must have ground truth to "
+        "be scored; restore gt/gt.txt, or leave it out with --sequences (only test sequences "
+        "are scored by the server only)",
+    )
+
+
 def load_folder_inputs(
     benchmark: str, gt_root: str | Path, tracker_dir: str | Path, sequences: list[str] | None = None
 ) -> FolderInputs:
@@ -103,7 +119,8 @@ def load_folder_inputs(
 
     The sequences under `gt_root` are what datasets/ finds there for `benchmark` (split folders
     in MOTChallenge layout; for TRAF also the raw files). gt of which the benchmark's rules keep
-    no box at all is refused (see `scorable`).
+    no box at all is refused (see `scorable`), and so is a train sequence without gt (see
+    `folders.split_of`): only a test sequence is left to the server.
     """
     rules = rules_for(benchmark)
     gt_root, tracker_dir = Path(gt_root), Path(tracker_dir)
@@ -112,7 +129,7 @@ def load_folder_inputs(
     if not gt_root.is_dir():
         raise DataError(gt_root, "gt root not found: expected the split folder of <SEQ>/gt/gt.txt")
     found = open_folder(benchmark, gt_root, option="--gt-root")
-    names = found.names if not sequences else sequences
+    names = found.names if not sequences else [check_sequence_name(n) for n in sequences]
     unknown = [n for n in names if n not in found.sources]
     if unknown:
         listing = ", ".join(found.names)
@@ -120,6 +137,8 @@ def load_folder_inputs(
     gts, server_only = {}, []
     for name in names:
         seq = found.load(name)
+        if seq.gt is None and seq.split == "train":
+            raise _train_without_gt(seq.path)
         if seq.gt is None:
             server_only.append(name)
         else:

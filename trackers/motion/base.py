@@ -5,6 +5,9 @@ A motion model is a pure function of arrays. Models that remember something betw
 register by subclassing with a `name`, and their constructor's keyword arguments (with
 defaults and units documented) are their config schema.
 
+Constructors call `self.check_params(locals())` first; a model declares each parameter's range
+in its `checks` (trackers/motion/params.py), its type by the annotation.
+
 Units: positions and sizes in pixels, velocities in pixels per frame, `dt` = 1 frame, unless a
 model documents otherwise.
 """
@@ -13,10 +16,13 @@ from __future__ import annotations
 
 import inspect
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+
+from .params import Check, check_params, declared_types
 
 
 @dataclass(frozen=True)
@@ -46,11 +52,20 @@ class MotionModel(ABC):
     """Predict every track's velocity for t + dt from the joint state at t."""
 
     name: ClassVar[str]
+    # Constructor parameter -> its allowed values (a Range, a Choice or a check function);
+    # the types come from the constructor's annotations. See `check_params`.
+    checks: ClassVar[Mapping[str, Check]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if not inspect.isabstract(cls):
             MOTION_MODELS[cls.name] = cls
+
+    def check_params(self, values: Mapping[str, Any]) -> None:
+        """The constructor's arguments (its `locals()`, first thing) against their annotations
+        and `checks`: a bad one is a ValueError naming it, the value and what is expected,
+        before it can reach a kernel (a string in numba, NaN in a comparison)."""
+        check_params(self.name, declared_types(type(self).__init__), self.checks, values)
 
     def initial_carry(self) -> Any:
         """What the model remembers before the first frame (None for memoryless models)."""

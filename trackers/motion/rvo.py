@@ -12,13 +12,15 @@ so one parameter set serves front and top views.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..agents import per_type_table
 from .base import MotionModel, MotionState
 from .orca import orca_velocities
+from .params import NON_NEGATIVE, POSITIVE, Check, type_table
 
 
 def median(values: np.ndarray) -> float:
@@ -54,20 +56,19 @@ class RVO(MotionModel):
     """
 
     name = "rvo"
+    checks: ClassVar[Mapping[str, Check]] = {
+        "radius_factor": NON_NEGATIVE, "neighbor_dist": NON_NEGATIVE,
+        "neighbor_dist_px": NON_NEGATIVE, "max_neighbors": NON_NEGATIVE,
+        "time_horizon": POSITIVE, "max_speed_factor": NON_NEGATIVE,
+        "max_speed_floor": NON_NEGATIVE, "type_params": type_table,
+    }
 
     def __init__(self, radius_factor: float = 0.5, neighbor_dist: float = 3.0,
                  neighbor_dist_px: float | None = None, max_neighbors: int = 10,
                  time_horizon: float = 10.0, max_speed_factor: float = 1.2,
                  max_speed_floor: float = 0.02, type_params: dict[str, dict] | None = None
                  ) -> None:
-        checks = {"radius_factor": radius_factor >= 0, "neighbor_dist": neighbor_dist >= 0,
-                  "neighbor_dist_px": neighbor_dist_px is None or neighbor_dist_px >= 0,
-                  "max_neighbors": max_neighbors >= 0, "time_horizon": time_horizon > 0,
-                  "max_speed_factor": max_speed_factor >= 0,
-                  "max_speed_floor": max_speed_floor >= 0}
-        for param, ok in checks.items():
-            if not ok:
-                raise ValueError(f"rvo: {param} out of range")
+        self.check_params(locals())
         self.radius_factor = float(radius_factor)
         self.neighbor_dist = float(neighbor_dist)
         self.neighbor_dist_px = None if neighbor_dist_px is None else float(neighbor_dist_px)

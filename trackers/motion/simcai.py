@@ -52,8 +52,8 @@ The carry is an `interactions.InteractionCarry` (intent counters and merged pair
 
 from __future__ import annotations
 
-import math
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -70,6 +70,7 @@ from .interactions import (
     resolve_type_params,
 )
 from .orca import orca_velocities
+from .params import NON_NEGATIVE, POSITIVE, Check, Range, type_table
 from .rvo import median
 
 # Up to this many tracks one numba call does the whole frame with all-pairs neighbour search
@@ -82,6 +83,14 @@ class SimCAI(MotionModel):
     """ORCA + pairwise interactions (see the module docstring for parameters and units)."""
 
     name = "simcai"
+    checks: ClassVar[Mapping[str, Check]] = {
+        "type_params": type_table, "d_pub": POSITIVE, "d_soc": POSITIVE, "tau": POSITIVE,
+        "phi": Range(0.0, 90.0), "rho": POSITIVE, "radius_factor": NON_NEGATIVE,
+        "max_speed_factor": NON_NEGATIVE, "max_speed_floor": NON_NEGATIVE,
+        "neighbor_dist": NON_NEGATIVE, "neighbor_dist_px": NON_NEGATIVE,
+        "max_neighbors": NON_NEGATIVE, "time_horizon": POSITIVE, "eps": NON_NEGATIVE,
+        "max_candidates": NON_NEGATIVE,
+    }
 
     def __init__(self, type_params: dict[str, dict] | None = None, d_pub: float | None = None,
                  d_soc: float | None = None, tau: float | None = None, phi: float | None = None,
@@ -96,22 +105,7 @@ class SimCAI(MotionModel):
                  eps: float = 0.25, orca_for_interacting: bool = False,
                  max_candidates: int | None = RVO_DEFAULTS["max_neighbors"],
                  use_numba: bool = True) -> None:
-        numbers = {"max_speed_floor": max_speed_floor, "neighbor_dist": neighbor_dist,
-                   "time_horizon": time_horizon, "eps": eps}
-        for key, value in numbers.items():
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"simcai: {key} must be a finite number >= 0, got {value!r}")
-        if time_horizon == 0:
-            raise ValueError("simcai: time_horizon must be > 0")
-        if neighbor_dist_px is not None and not neighbor_dist_px >= 0:
-            raise ValueError(f"simcai: neighbor_dist_px must be >= 0, got {neighbor_dist_px!r}")
-        for key, value in (("max_neighbors", max_neighbors), ("max_candidates", max_candidates)):
-            if value is not None and (not isinstance(value, int) or value < 0):
-                raise ValueError(f"simcai: {key} must be an integer >= 0, got {value!r}")
-        if max_neighbors is None:
-            raise ValueError("simcai: max_neighbors must be an integer >= 0, got None")
-        if not isinstance(orca_for_interacting, bool):
-            raise ValueError("simcai: orca_for_interacting must be true or false")
+        self.check_params(locals())
         every_type = {"radius_factor": radius_factor, "max_speed_factor": max_speed_factor}
         for key, value in (("d_pub", d_pub), ("d_soc", d_soc), ("tau", tau), ("phi", phi),
                            ("rho", rho)):

@@ -59,13 +59,15 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..agents import per_type_table
 from .base import MotionModel, MotionState
+from .params import NON_NEGATIVE, POSITIVE, UNIT, Check, Choice, Range, type_table
 
 POTENTIALS = ("elliptical", "circular")
 _MIN_HEIGHT = 1e-9  # px
@@ -129,6 +131,13 @@ class SocialForce(MotionModel):
     """
 
     name = "socialforce"
+    checks: ClassVar[Mapping[str, Check]] = {
+        "v0": NON_NEGATIVE, "sigma": POSITIVE, "step_time": NON_NEGATIVE,
+        "relaxation_time": POSITIVE, "fov_half_angle_deg": Range(0.0, 180.0),
+        "fov_weight": UNIT, "potential": Choice(POTENTIALS), "radius_factor": NON_NEGATIVE,
+        "neighbor_dist": NON_NEGATIVE, "max_speed_factor": NON_NEGATIVE,
+        "max_speed_floor": NON_NEGATIVE, "type_params": type_table,
+    }
 
     def __init__(self, v0: float = 1e-3, sigma: float = 0.2, step_time: float = 50.0,
                  relaxation_time: float = 12.5, fov_half_angle_deg: float = 100.0,
@@ -136,24 +145,7 @@ class SocialForce(MotionModel):
                  radius_factor: float = 1.0, neighbor_dist: float = 3.0,
                  max_speed_factor: float = 1.3, max_speed_floor: float = 0.01,
                  type_params: dict[str, dict] | None = None) -> None:
-        numbers = {"v0": v0, "sigma": sigma, "step_time": step_time,
-                   "relaxation_time": relaxation_time, "fov_half_angle_deg": fov_half_angle_deg,
-                   "fov_weight": fov_weight, "radius_factor": radius_factor,
-                   "neighbor_dist": neighbor_dist, "max_speed_factor": max_speed_factor,
-                   "max_speed_floor": max_speed_floor}
-        for key, value in numbers.items():
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"socialforce: {key} must be a finite number >= 0, got {value!r}")
-        for key in ("sigma", "relaxation_time"):
-            if numbers[key] == 0:
-                raise ValueError(f"socialforce: {key} must be > 0")
-        if fov_half_angle_deg > 180:
-            raise ValueError("socialforce: fov_half_angle_deg must be in [0, 180]")
-        if fov_weight > 1:
-            raise ValueError("socialforce: fov_weight must be in [0, 1]")
-        if potential not in POTENTIALS:
-            raise ValueError(f"socialforce: potential must be one of {POTENTIALS}, "
-                             f"got {potential!r}")
+        self.check_params(locals())
         self.v0, self.sigma, self.step_time = float(v0), float(sigma), float(step_time)
         self.relaxation_time = float(relaxation_time)
         self.fov_half_angle_deg, self.fov_weight = float(fov_half_angle_deg), float(fov_weight)
