@@ -20,6 +20,7 @@ from roadtrack.harness.detection import cache as cache_module
 from roadtrack.harness.detection.base import Detector, get_embedder
 from roadtrack.harness.detection.cache import CorruptEntryWarning, StageCache, key_hash
 from roadtrack.harness.detection.stage import detect
+from tests.test_detection_cache import FakeSeq
 
 DAY = 86400.0
 
@@ -40,13 +41,6 @@ class TwoBoxes(Detector):
             frame=np.array([1, 2]), id=np.array([-1, -1]),
             xywh=np.array([[1.0, 2, 3, 4], [5, 6, 7, 8]]), conf=np.array([0.9, 0.8]),
             cls=np.array([1, 3]))
-
-
-class FakeSeq:
-    benchmark, name, split = "MOT17", "SEQ-01", "train"
-
-    def __init__(self, content: str = "v1") -> None:
-        self.content = content
 
 
 @pytest.fixture

@@ -104,6 +104,16 @@ def _wait_for_a_unit(proc: subprocess.Popen, tmp_path: Path) -> None:
         time.sleep(0.05)
 
 
+def _first_line(proc: subprocess.Popen, tmp_path: Path, within: float = 60.0) -> str:
+    """The child's first line of stdout, once it is whole (the child still running)."""
+    deadline = time.monotonic() + within
+    while not (tmp_path / "stdout.txt").read_text().endswith("\n"):
+        assert proc.poll() is None, _stderr(tmp_path)
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    return (tmp_path / "stdout.txt").read_text()
+
+
 def _stderr(tmp_path: Path) -> str:
     return (tmp_path / "stderr.txt").read_text()
 
@@ -205,12 +215,7 @@ def test_pool_workers_die_with_their_parent(tmp_path: Path, started: list) -> No
               "print(*[p.pid for p in multiprocessing.active_children()], flush=True)\n"
               "time.sleep(60)\n")
     proc = _start(started, [sys.executable, "-c", script], tmp_path)
-    deadline = time.monotonic() + 60
-    while not (tmp_path / "stdout.txt").read_text().endswith("\n"):
-        assert proc.poll() is None, _stderr(tmp_path)
-        assert time.monotonic() < deadline
-        time.sleep(0.05)
-    workers = [int(p) for p in (tmp_path / "stdout.txt").read_text().split()]
+    workers = [int(p) for p in _first_line(proc, tmp_path).split()]
     assert workers and all(_alive(p) for p in workers)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -226,12 +231,7 @@ def test_an_orphaned_worker_exits_when_its_parent_dies(tmp_path: Path, started: 
              "time.sleep(60)\n")
     middle = f"import subprocess, sys\nsubprocess.run([sys.executable, '-c', {child!r}])\n"
     proc = _start(started, [sys.executable, "-c", middle], tmp_path)
-    deadline = time.monotonic() + 60
-    while not (tmp_path / "stdout.txt").read_text().endswith("\n"):
-        assert proc.poll() is None, _stderr(tmp_path)
-        assert time.monotonic() < deadline
-        time.sleep(0.05)
-    orphan = int((tmp_path / "stdout.txt").read_text())
+    orphan = int(_first_line(proc, tmp_path))
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not _all_gone([orphan])

@@ -156,11 +156,9 @@ def cached_spec(spec: SceneSpec) -> SynthScene:
     return generate(spec)
 
 
-@lru_cache(maxsize=8)
 def cached_scene(name: str, seed: int = 0, fps: float | None = None) -> SynthScene:
-    """A preset, generated once per process (datasets are loaded several times a run).
-    The arrays are read-only, so callers cannot change what the next caller gets."""
+    """A preset by name, through the one cache of scenes (`cached_spec`)."""
     spec = preset(name, seed=seed)
     if fps is not None:
         spec = replace(spec, fps=float(fps))
-    return generate(spec)
+    return cached_spec(spec)

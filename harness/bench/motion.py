@@ -10,13 +10,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from roadtrack.harness.runs.collect import frame_rate
 from roadtrack.trackers.tracker import STAGES
 
 BASELINE_MOTION = "constvel"
-
-
-def _rate(frames: int, seconds: float) -> float:
-    return frames / seconds if seconds else float("inf")
 
 
 def summarize(records: list[dict[str, Any]]) -> dict[str, Any]:
@@ -26,9 +23,9 @@ def summarize(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "frames": frames,
         "agents_per_frame": sum(r["detections"] for r in records) / max(frames, 1),
-        "fps": _rate(frames, sum(r["tracker_s"] for r in records)),
-        "fps_floor": _rate(frames, sum(r["tracker_floor_s"] for r in records)),
-        "fps_runs": [_rate(frames, sum(r["frames"] / r["fps_runs"][i] for r in records))
+        "fps": frame_rate(frames, sum(r["tracker_s"] for r in records)),
+        "fps_floor": frame_rate(frames, sum(r["tracker_floor_s"] for r in records)),
+        "fps_runs": [frame_rate(frames, sum(r["frames"] / r["fps_runs"][i] for r in records))
                      for i in range(repeats)],
         "stages_ms": {s: sum(r["stages_ms"][s] * r["frames"] for r in records) / max(frames, 1)
                       for s in STAGES},

@@ -15,8 +15,7 @@ from typing import Any
 
 from roadtrack.harness.cli import options
 
-MODES = ("scorer", "scaling", "motion", "stage")
-# What each benchmark reads; every other flag given is refused.
+# The benchmarks (modes) and what each reads; every other flag given is refused.
 ACCEPTS = {
     "scorer": {"data_root", "repeats", "json"},
     "scaling": {"motion", "motion_param", "tracker_param", "repeats", "agents", "frames",
@@ -99,20 +98,13 @@ def _repeats(args: argparse.Namespace, mode: str) -> int:
     return args.repeats if args.repeats is not None else DEFAULT_REPEATS[mode]
 
 
-def _records(run: Any) -> list[dict[str, Any]]:
-    import json
-    from pathlib import Path
-
-    return [json.loads(Path(u.record).read_text(encoding="utf-8")) for u in run.units]
-
-
 def _motion(args: argparse.Namespace) -> dict[str, Any]:
     from roadtrack.harness.bench.motion import format_motion, motion_results
     from roadtrack.harness.cli.run import execute, run_config
 
     run = execute(args, run_config(args, repeats=_repeats(args, "motion")), fresh=True,
                   score=False)
-    results = motion_results(_records(run))
+    results = motion_results([run.records[u.key] for u in run.units])
     print(format_motion(results))
     print(f"run folder: {run.folder}")
     return {"results": results, "run": str(run.folder)}
@@ -151,7 +143,7 @@ def _scaling(args: argparse.Namespace) -> dict[str, Any]:
     synth = get_dataset("synth")
     gt = {n: len(s.gt) / max(s.info.length, 1)
           for n, s in ((n, synth.load(".", n)) for n in names)}
-    result = {**scaling_results(_records(run), agents, names, gt),
+    result = {**scaling_results([run.records[u.key] for u in run.units], agents, names, gt),
               "detections": args.detections, "seed": seed, "run": str(run.folder)}
     print(format_scaling(result))
     plot = Path(args.plot) if args.plot else (

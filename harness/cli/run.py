@@ -240,11 +240,10 @@ def run_json(run: Run) -> dict[str, Any]:
     from roadtrack.harness.scoring.score import COMBINED
 
     experiments: dict[str, Any] = {}
-    records = {u.key: json.loads(Path(u.record).read_text(encoding="utf-8")) for u in run.units}
     for unit in run.units:
         exp = experiments.setdefault(unit.experiment, {
             "dataset": unit.dataset, "split": unit.split, "variants": {}})
-        record = records[unit.key]
+        record = run.records[unit.key]
         variant = exp["variants"].setdefault(unit.variant, {
             "motion": unit.motion, "sequences": {}, "combined": {}, "fps": {},
             "detections": {"caption": record["detections_caption"],

@@ -49,15 +49,16 @@ def _timing_row(unit: Unit, record: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _rate(frames: int, seconds: list[float]) -> float:
-    total = sum(seconds)
-    return frames / total if total else float("inf")
+def frame_rate(frames: int, seconds: float) -> float:
+    """Frames over tracker seconds: how every combined FPS is formed."""
+    return frames / seconds if seconds else float("inf")
 
 
 def collect(config: Config, units: list[Unit], with_scores: bool = True
-            ) -> tuple[pd.DataFrame, pd.DataFrame]:
+            ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, dict[str, Any]]]:
     """metrics.csv and timings.csv rows, scored from the output files on disk (without
-    scores: timings only, and no metrics row)."""
+    scores: timings only, and no metrics row), and the unit records they came from (by
+    unit key), read once here for whatever reports on the run."""
     records = {u.key: _record(u) for u in units}
     timings = pd.DataFrame([_timing_row(u, records[u.key]) for u in units],
                            columns=list(TIMING_COLUMNS))
@@ -89,9 +90,9 @@ def collect(config: Config, units: list[Unit], with_scores: bool = True
                              "FPS_floor": r["fps_floor"]})
         frames = sum(records[u.key]["frames"] for u in scored)
         rows.append({**base, "sequence": COMBINED, **scores.combined,
-                     "FPS": _rate(frames, [records[u.key]["tracker_s"] for u in scored]),
+                     "FPS": frame_rate(frames, sum(records[u.key]["tracker_s"] for u in scored)),
                      "agents_per_frame": sum(records[u.key]["detections"] for u in scored)
                      / max(frames, 1),
-                     "FPS_floor": _rate(frames,
-                                        [records[u.key]["tracker_floor_s"] for u in scored])})
-    return pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings
+                     "FPS_floor": frame_rate(
+                         frames, sum(records[u.key]["tracker_floor_s"] for u in scored))})
+    return pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings, records

@@ -55,6 +55,7 @@ class Run:
     notes: dict[str, list[str]] = field(default_factory=dict)  # per experiment
     ran: int = 0  # units run now (the others were complete already)
     tables: list[Any] = field(default_factory=list)  # the paper's tables it describes
+    records: dict[str, dict[str, Any]] = field(default_factory=dict)  # by unit key
 
 
 def _rooted(unit: Unit, folder: Path) -> Unit:
@@ -165,8 +166,8 @@ def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | No
                   for u in todo}
         _drive(detect_unit, list(inputs.values()), options, "detecting")
     _drive(run_group, groups_of(todo), options, "tracking")
-    metrics, timings = collect(config, units, with_scores=options.score)
-    run = Run(folder, units, metrics, timings, notes, len(todo))
+    metrics, timings, records = collect(config, units, with_scores=options.score)
+    run = Run(folder, units, metrics, timings, notes, len(todo), records=records)
     if len(metrics):
         write_text_atomic(folder / "metrics.csv", metrics.to_csv(index=False))  # exact floats
     write_text_atomic(folder / "timings.csv", timings.to_csv(index=False))
