@@ -374,7 +374,8 @@ def test_gtnoise_input_fingerprint():
 
 
 def test_gtnoise_rejects_unknown_and_bad_values():
-    with pytest.raises(ValueError, match="'fast-rcnn'.*clean, maskrcnn-like, noisy"):
+    with pytest.raises(ValueError, match="'fast-rcnn'.*clean, maskrcnn-like, mot15-acf, "
+                       "mot17-frcnn, noisy, paper-traf"):
         GTNoise(preset="fast-rcnn")
     with pytest.raises(ValueError, match="'jiter'"):
         get_detector("gt-noise", jiter=0.1)

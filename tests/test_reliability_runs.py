@@ -113,6 +113,7 @@ def test_groups_are_bounded_and_units_saved_as_they_complete(
     class Fake:
         def __init__(self, experiment: str, sequence: str, k: int) -> None:
             self.experiment, self.sequence, self.k = experiment, sequence, k
+            self.seed = 0  # a group is one experiment, seed and sequence
 
     units = [Fake("e", "A", k) for k in range(2 * GROUP_LIMIT + 3)] + [Fake("e", "B", 0)]
     assert [len(g) for g in groups_of(units)] == [GROUP_LIMIT, GROUP_LIMIT, 3, 1]

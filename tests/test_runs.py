@@ -11,6 +11,7 @@ import pytest
 
 from roadtrack.datasets.motfiles import read_results
 from roadtrack.harness.cli import main
+from roadtrack.harness.runs.collect import KEY_COLUMNS
 from roadtrack.harness.runs.config import load_config
 from roadtrack.harness.runs.experiments import variants
 from roadtrack.harness.scoring.score import COLUMNS
@@ -90,7 +91,8 @@ def test_run_folder_contents_and_scores_match_harness_score(config: Path, tmp_pa
     assert "git_sha" in json.loads((folder / "fingerprint.json").read_text())
     metrics = pd.read_csv(folder / "metrics.csv")
     assert len(metrics) == 3 * 3  # 3 variants x (2 sequences + COMBINED)
-    assert list(metrics.columns[9:9 + len(COLUMNS)]) == list(COLUMNS)
+    keys = len(KEY_COLUMNS)
+    assert list(metrics.columns[keys:keys + len(COLUMNS)]) == list(COLUMNS)
     # the metrics are what the standalone scorer gives on the written outputs
     data = folder / "outputs/small/simcai_phi=30/MOT15-train/roadtrack/data"
     out_json = tmp_path / "score.json"

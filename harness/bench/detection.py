@@ -54,6 +54,25 @@ def bench_detector(detector: Detector, seqs: list[Sequence], batch_sizes: list[i
     return out
 
 
+def bench_sequences(detector: Detector, seqs: list[Sequence], repeats: int = 3) -> list[dict]:
+    """A detector that reads no images (gt-noise, public): whole sequences a pass, the median
+    of `repeats` passes after a warm-up one (numba compiles, files reach the OS cache).
+    Issue 12's goal: simulating the seven MOT17 sequences takes under 2 s on one core."""
+    def one_pass() -> float:
+        start = time.perf_counter()
+        for seq in seqs:
+            detector.detect_sequence(seq)
+        return time.perf_counter() - start
+
+    one_pass()
+    seconds = statistics.median(one_pass() for _ in range(repeats))
+    frames = sum(int(seq.info.length) for seq in seqs)
+    return [{"stage": "detection", "component": getattr(detector, "describe",
+                                                        lambda: detector.name)(),
+             "batch_size": None, "device": "cpu", "sequences": len(seqs), "frames": frames,
+             "seconds": seconds, "fps": frames / seconds}]
+
+
 def bench_embedder(embedder: Embedder, seqs: list[Sequence], repeats: int = 3,
                    max_frames: int = 8) -> list[dict]:
     """Crops per second, on the gt boxes of frames that have images."""

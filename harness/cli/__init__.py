@@ -53,7 +53,13 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"warning: {message}", file=sys.stderr)
 
 
+SUBCOMMANDS = {("detect", "fit"), ("detect", "validate")}  # parsed as detect-fit, ...
+
+
 def main(argv: Seq[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if tuple(argv[:2]) in SUBCOMMANDS:
+        argv = [f"{argv[0]}-{argv[1]}", *argv[2:]]
     args = build_parser().parse_args(argv)
     if args.command in TRACKING_COMMANDS:
         from roadtrack.harness.runs.threads import set_thread_variables

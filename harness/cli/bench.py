@@ -28,7 +28,7 @@ ACCEPTS = {
     "stage": {"detections", "embedder", "weights", "seed", "dataset", "split", "sequences",
               "preset", "batch_sizes", "repeats", "config", "data_root", "json"},
 }
-CHECKED = sorted(set().union(*ACCEPTS.values()))
+CHECKED = sorted(set().union(*ACCEPTS.values()) | {"seeds"})  # a benchmark times one seed
 DEFAULT_REPEATS = {"scorer": 5, "scaling": 3, "motion": 3, "stage": 3}
 
 
@@ -82,6 +82,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
                    f"does not apply to bench {'--' + mode if mode != 'stage' else '--detections'}")
     if args.repeats is not None and args.repeats < 1:
         raise ValueError("--repeats must be at least 1")
+    if isinstance(args.seed, list):
+        raise ValueError("--seed: a benchmark times one seed, not a list (seed lists are for "
+                         "harness run: error bars)")
     args.executor = args.executor or "serial"
     args.out = args.out or options.DEFAULT_RUNS
     result: dict[str, Any] = {"scorer": _scorer, "scaling": _scaling, "motion": _motion,
@@ -165,7 +168,11 @@ def _scorer(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _stage(args: argparse.Namespace) -> dict[str, Any]:
-    from roadtrack.harness.bench.detection import bench_detector, bench_embedder
+    from roadtrack.harness.bench.detection import (
+        bench_detector,
+        bench_embedder,
+        bench_sequences,
+    )
     from roadtrack.harness.cli.run import selected
     from roadtrack.harness.detection.stage import detector_for, make_embedder
 
@@ -179,10 +186,17 @@ def _stage(args: argparse.Namespace) -> dict[str, Any]:
     results = []
     if args.detections:
         detector = detector_for(args.detections, args.seed or 0, args.weights)
-        results += bench_detector(detector, seqs, batch_sizes, repeats)
+        if detector.needs_images:
+            results += bench_detector(detector, seqs, batch_sizes, repeats)
+        else:
+            results += bench_sequences(detector, seqs, repeats)
     if args.embedder:
         results += bench_embedder(make_embedder(args.embedder), seqs, repeats)
     for r in results:
+        if "seconds" in r:
+            print(f"{r['stage']:<10} {r['component']}: {r['sequences']} sequences, "
+                  f"{r['frames']} frames in {r['seconds']:.3f} s ({r['fps']:.0f} frames/s)")
+            continue
         rate = (f"{r['fps']:.2f} frames/s" if "fps" in r else f"{r['crops_per_s']:.0f} crops/s")
         print(f"{r['stage']:<10} {r['component']:<10} batch {r['batch_size']}  "
               f"{r['device']:<5} {rate}")

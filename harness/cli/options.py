@@ -66,6 +66,19 @@ def key_values(text: str) -> dict[str, Any]:
     return out
 
 
+def seed_value(text: str) -> int | list[int]:
+    """`--seed 3` (one seed) or `--seed 0,1,2` (a list: one run each); the config check says
+    what is wrong with the values (negative, repeated), naming the flag."""
+    try:
+        values = [int(item) for item in csv_list(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number or a comma list of them, "
+                                         f"got {text!r}") from None
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}")
+    return values if "," in text else values[0]
+
+
 def finite_float(text: str) -> float:
     """A number flag: nan and inf are errors (a NaN threshold silently keeps nothing)."""
     import math
@@ -125,7 +138,10 @@ def add_detections(p: argparse.ArgumentParser) -> None:
     p.add_argument("--embedder", help="appearance features for the tracker's cosine term "
                    "(cnn, hist); weight it with --tracker-param lambda_appearance=0.3")
     p.add_argument("--weights", help="weights file of the detector (maskrcnn)")
-    p.add_argument("--seed", type=int, help="seed of simulated detections (default 0)")
+    p.add_argument("--seed", type=seed_value, help="seed of simulated detections (default 0); "
+                   "a comma list (0,1,2) runs each, for error bars")
+    p.add_argument("--seeds", type=int, metavar="N", help="run seeds 0 to N-1 of simulated "
+                   "detections, for error bars (instead of --seed)")
     p.add_argument("--fps", type=positive_float, help="frame rate where the files have none "
                    "(TRAF)")
 

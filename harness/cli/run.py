@@ -26,7 +26,7 @@ ALL_MOTIONS = ("constvel", "socialforce", "rvo", "simcai")
 SHOWN = ("MOTA", "MOTA_noFP", "IDF1", "HOTA", "MT", "ML", "FP", "FN", "IDSW", "MOTP", "FPS")
 # What the short form sets; with --config alone these belong in the config's experiments.
 SHORT_FORM = ("split", "sequences", "preset", "detections", "min_score", "embedder", "weights",
-              "seed", "fps", "repeats", "motion_param", "tracker_param")
+              "seed", "seeds", "fps", "repeats", "motion_param", "tracker_param")
 
 
 def add(sub: argparse._SubParsersAction) -> None:
@@ -127,16 +127,17 @@ def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1
     dataset = args.dataset.lower()
     section: dict[str, Any] = {
         "dataset": dataset, "split": args.split or "train", "motion": motions,
-        "seed": 0 if args.seed is None else args.seed,
         "repeats": repeats if args.repeats is None else args.repeats,
         "tracker": dict(args.tracker_param or {}),
         "params": motion_params(motions, args.motion_param or {}),
     }
-    for key in ("sequences", "detections", "min_score", "embedder", "weights"):
-        if getattr(args, key) is not None:
+    for key in ("sequences", "detections", "min_score", "embedder", "weights", "seed",
+                "seeds"):
+        if getattr(args, key, None) is not None:  # no seed given: seed 0, as in a config
             section[key] = getattr(args, key)
     try:
-        exp = parse_experiment(Path("<command line>"), dataset, section)
+        exp = parse_experiment(Path("<command line>"), dataset, section,
+                               {k: v.detections for k, v in config.datasets.items()})
     except ConfigError as exc:  # name the flag, not the key of the config it became
         reason = exc.reason
         for key, name in (("tracker", "tracker-param"), ("params", "motion-param")):
@@ -218,10 +219,25 @@ def shown(metrics: pd.DataFrame) -> pd.DataFrame:
     return frame[[c for c in SHOWN if c in frame.columns]]
 
 
+def print_seeds(rows: pd.DataFrame) -> None:
+    """Several seeds: each variant's COMBINED rows as mean ± SE, marked against the first."""
+    from roadtrack.harness.report import seeds
+    from roadtrack.harness.scoring.score import COMBINED
+
+    print(seeds.summary(rows, [c for c in SHOWN if c in rows.columns], COMBINED).to_string())
+    print(f"COMBINED over {seeds.seed_count(rows)} seeds ({seeds.seeds_text(rows['seed'])}): "
+          f"{seeds.SE_TEXT}; {seeds.mark_text(str(rows['variant'].iloc[0]))}")
+
+
 def print_run(run: Run) -> None:
+    from roadtrack.harness.report.seeds import detections_text, seed_count
+
     for name, rows in run.metrics.groupby("experiment", sort=False):
         print(f"\n{name}: {rows['label'].iloc[0]}, {rows['dataset'].iloc[0]} "
-              f"{rows['split'].iloc[0]}, detections: {rows['detections'].iloc[0]}")
+              f"{rows['split'].iloc[0]}, detections: {detections_text(rows)[0]}")
+        if seed_count(rows) > 1:
+            print_seeds(rows)
+            continue
         counts = {"MT", "ML", "FP", "FN", "IDSW", "FPS"}
         print(shown(rows).to_string(float_format="{:.1f}".format, formatters={
             c: "{:.0f}".format for c in counts}))
@@ -235,22 +251,28 @@ def print_run(run: Run) -> None:
 
 def run_json(run: Run) -> dict[str, Any]:
     """One shape for any number of experiments and variants: per experiment, per variant, the
-    `harness score` JSON (`sequences`, `combined`) plus `fps` and `detections`."""
+    `harness score` JSON (`sequences`, `combined`) plus `fps` and `detections`; with several
+    seeds, that per seed under the variant's `seeds` (keys: the seeds as text)."""
     from roadtrack.harness.scoring.report import metric_dict
     from roadtrack.harness.scoring.score import COMBINED
 
     experiments: dict[str, Any] = {}
+    entries: dict[tuple[str, str, int], dict[str, Any]] = {}  # (experiment, variant, seed)
     for unit in run.units:
         exp = experiments.setdefault(unit.experiment, {
             "dataset": unit.dataset, "split": unit.split, "variants": {}})
         record = run.records[unit.key]
-        variant = exp["variants"].setdefault(unit.variant, {
-            "motion": unit.motion, "sequences": {}, "combined": {}, "fps": {},
-            "detections": {"caption": record["detections_caption"],
-                           "source": record["detection_params"]}})
+        variant = exp["variants"].setdefault(unit.variant, {"motion": unit.motion})
+        if unit.seed_tag:  # several seeds: one entry a seed, under "seeds"
+            variant = variant.setdefault("seeds", {}).setdefault(str(unit.seed), {})
+        if not variant.get("detections"):
+            variant.update({"sequences": {}, "combined": {}, "fps": {},
+                            "detections": {"caption": record["detections_caption"],
+                                           "source": record["detection_params"]}})
         variant["fps"][unit.sequence] = record["fps"]
+        entries[(unit.experiment, unit.variant, unit.seed)] = variant
     for row in run.metrics.to_dict("records"):
-        variant = experiments[row["experiment"]]["variants"][row["variant"]]
+        variant = entries[(row["experiment"], row["variant"], int(row["seed"]))]
         if row["sequence"] == COMBINED:
             variant["combined"] = metric_dict(row)
             variant["fps"]["combined"] = float(row["FPS"])

@@ -27,7 +27,14 @@ detected nor occluders) are used. Per frame:
   class, and gt without classes (TRAF, MOT15), -> -1. Synthetic scenes (benchmark SYNTH) carry
   agent types, mapped to the COCO classes of those agents (`SYNTH_TO_COCO`).
 
-Presets (`PRESETS`; `preset=` picks one, any parameter given explicitly overrides it):
+This is the original, memoryless model (misses independent frame to frame, fresh jitter every
+frame, no recurring false positives). It is now a special case of the model of noise_model.py
+(simulate.py runs both), kept bit for bit so that earlier results stay reproducible. The fitted
+presets (`mot17-frcnn`, `mot15-acf`, `paper-traf`, or a file `harness detect fit` wrote) use
+the temporal model: docs/detections.md.
+
+Parameter presets (`PRESETS`; `preset=` picks one, any parameter given explicitly overrides it;
+on a fitted preset only `jitter` (all four box sigmas) and `fp_per_frame` apply):
 - `maskrcnn-like`: base_miss 0.05, occlusion_miss 0.6, small_miss 0.2 below 20 px, jitter 0.04,
   0.5 false positives a frame. Roughly what a COCO-trained Mask/Faster R-CNN gives on dense
   street scenes at its usual 0.5 score threshold: about 95% recall on unoccluded, medium-to-large
@@ -55,60 +62,53 @@ caption for tables ("gt-noise maskrcnn-like seed 0", overrides appended).
 from __future__ import annotations
 
 import hashlib
-import zlib
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.harness.detection.base import Detector
+from roadtrack.harness.detection.noise_model import (
+    BetaScores,
+    IndependentMisses,
+    NoiseModel,
+    ScatteredFalsePositives,
+)
+from roadtrack.harness.detection.presets import (
+    MISS_PARAMS,
+    PARAMETER_PRESETS,
+    PARAMS,
+    SCORE_PARAMS,
+    load_preset,
+    preset_names,
+)
+from roadtrack.harness.detection.simulate import MOT_TO_COCO, map_classes, occlusion, simulate
 
-PRESETS: dict[str, dict[str, float]] = {
-    "maskrcnn-like": {
-        "base_miss": 0.05, "occlusion_miss": 0.6, "small_miss": 0.2, "small_height": 20.0,
-        "jitter": 0.04, "fp_per_frame": 0.5, "tp_score_a": 5.0, "tp_score_b": 1.5,
-        "fp_score_a": 1.5, "fp_score_b": 4.0, "occlusion_score": 0.5,
-    },
-    "clean": {
-        "base_miss": 0.0, "occlusion_miss": 0.0, "small_miss": 0.0, "small_height": 20.0,
-        "jitter": 0.01, "fp_per_frame": 0.0, "tp_score_a": 5.0, "tp_score_b": 1.5,
-        "fp_score_a": 1.5, "fp_score_b": 4.0, "occlusion_score": 0.5,
-    },
-    "noisy": {
-        "base_miss": 0.15, "occlusion_miss": 0.8, "small_miss": 0.35, "small_height": 30.0,
-        "jitter": 0.08, "fp_per_frame": 2.0, "tp_score_a": 3.0, "tp_score_b": 2.0,
-        "fp_score_a": 1.5, "fp_score_b": 4.0, "occlusion_score": 0.5,
-    },
-}
-PARAMS = tuple(PRESETS["maskrcnn-like"])
+PRESETS = PARAMETER_PRESETS
 PROBABILITIES = ("base_miss", "occlusion_miss", "small_miss", "occlusion_score")
-MOT_TO_COCO = {1: 1}  # MOT17 pedestrian -> COCO person; everything else -1
 # Synthetic scenes (datasets/synth) label gt with agent types: pedestrian, bicycle,
 # two-wheeler, car, bus/truck -> COCO person, bicycle, motorcycle, car, bus; the three-wheeler
 # (auto-rickshaw) has no COCO class, as a COCO-trained detector would not name it either.
 SYNTH_TO_COCO = {1: 1, 2: 2, 3: 4, 5: 3, 6: 6}
 CLASS_MAPS = {"SYNTH": SYNTH_TO_COCO}  # by benchmark; others: MOT_TO_COCO
+__all__ = ["GTNoise", "PRESETS", "MOT_TO_COCO", "SYNTH_TO_COCO", "map_classes", "occlusion",
+           "preset_names"]
 
 
-def occlusion(xywh: np.ndarray) -> np.ndarray:
-    """Per box of one frame: the fraction of its area covered by the boxes in front of it
-    (bottom edge lower in the image), min(1, sum of pairwise intersections / area)."""
-    x1, y1 = xywh[:, 0], xywh[:, 1]
-    x2, y2 = x1 + xywh[:, 2], y1 + xywh[:, 3]
-    iw = np.clip(np.minimum(x2[:, None], x2[None]) - np.maximum(x1[:, None], x1[None]), 0, None)
-    ih = np.clip(np.minimum(y2[:, None], y2[None]) - np.maximum(y1[:, None], y1[None]), 0, None)
-    in_front = y2[None, :] > y2[:, None]  # [i, j]: j is in front of i
-    covered = (iw * ih * in_front).sum(axis=1)
-    area = np.maximum(xywh[:, 2] * xywh[:, 3], 1e-9)
-    return np.minimum(1.0, covered / area)
-
-
-def map_classes(cls: np.ndarray, mapping: dict[int, int] | None = None) -> np.ndarray:
-    """gt classes -> the COCO ids a detector would give (MOT's by default), else -1."""
-    out = np.full(len(cls), -1, np.int64)
-    for gt_class, coco in (MOT_TO_COCO if mapping is None else mapping).items():
-        out[cls == gt_class] = coco
-    return out
+def _check(name: str, value: Any) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"gt-noise {name} must be a number, got {value!r}") from None
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"gt-noise {name} must be a finite number >= 0, got {value!r}")
+    if name in PROBABILITIES and value > 1:
+        raise ValueError(f"gt-noise {name} must be in [0, 1], got {value!r}")
+    if name.endswith(("_score_a", "_score_b")) and value == 0:
+        raise ValueError(f"gt-noise {name} (a Beta parameter) must be > 0")
+    return value
 
 
 class GTNoise(Detector):
@@ -122,40 +122,69 @@ class GTNoise(Detector):
                  tp_score_a: float | None = None, tp_score_b: float | None = None,
                  fp_score_a: float | None = None, fp_score_b: float | None = None,
                  occlusion_score: float | None = None) -> None:
-        if preset not in PRESETS:
-            raise ValueError(f"unknown gt-noise preset {preset!r}; known: "
-                             f"{', '.join(sorted(PRESETS))}")
-        if isinstance(seed, bool) or int(seed) != seed:
-            raise ValueError(f"seed must be an integer, got {seed!r}")
+        if not isinstance(preset, str) or not preset:
+            raise ValueError(f"gt-noise preset must be a name or a file, got {preset!r}; "
+                             f"known: {', '.join(preset_names())}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, got {seed!r}")
         self.preset = preset
         self.seed = int(seed)
+        self.preset_name, model, self.preset_file = load_preset(preset)
         given = {"base_miss": base_miss, "occlusion_miss": occlusion_miss,
                  "small_miss": small_miss, "small_height": small_height, "jitter": jitter,
                  "fp_per_frame": fp_per_frame, "tp_score_a": tp_score_a,
                  "tp_score_b": tp_score_b, "fp_score_a": fp_score_a, "fp_score_b": fp_score_b,
                  "occlusion_score": occlusion_score}
-        for name in PARAMS:
-            value = PRESETS[preset][name] if given[name] is None else given[name]
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"gt-noise {name} must be a number, got {value!r}") from None
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"gt-noise {name} must be a finite number >= 0, got {value!r}")
-            if name in PROBABILITIES and value > 1:
-                raise ValueError(f"gt-noise {name} must be in [0, 1], got {value!r}")
-            if name.endswith(("_score_a", "_score_b")) and value == 0:
-                raise ValueError(f"gt-noise {name} (a Beta parameter) must be > 0")
-            setattr(self, name, value)
+        given = {k: _check(k, v) for k, v in given.items() if v is not None}
+        self.overrides = given
+        self.model = self._apply(model, given)
+        # The original presets keep their flat parameters (captions, fingerprints, cache keys).
+        self.flat = preset in PARAMETER_PRESETS
+        if self.flat:
+            for name in PARAMS:
+                setattr(self, name, given.get(name, PARAMETER_PRESETS[preset][name]))
+
+    def _apply(self, model: NoiseModel, given: dict[str, float]) -> NoiseModel:
+        misses = {k: v for k, v in given.items() if k in MISS_PARAMS}
+        scores = {SCORE_PARAMS[k]: v for k, v in given.items() if k in SCORE_PARAMS}
+        if misses and not isinstance(model.misses, IndependentMisses):
+            raise ValueError(f"gt-noise {sorted(misses)[0]} applies to the independent-miss "
+                             f"presets ({', '.join(PARAMETER_PRESETS)}), not {self.preset!r}")
+        if scores and not isinstance(model.scores, BetaScores):
+            raise ValueError(f"gt-noise {sorted(given.keys() & SCORE_PARAMS.keys())[0]} "
+                             f"applies to Beta scores, and {self.preset!r} has fitted ones")
+        if misses:
+            model = replace(model, misses=replace(model.misses, **misses))
+        if scores:
+            model = replace(model, scores=replace(model.scores, **scores))
+        if "jitter" in given:
+            model = replace(model, box=replace(model.box, sigma=(given["jitter"],) * 4))
+        if "fp_per_frame" in given:
+            model = replace(model, false_positives=ScatteredFalsePositives(given["fp_per_frame"]))
+        return model
 
     def params(self) -> dict[str, float]:
+        """The original presets' flat parameters, as resolved."""
+        if not self.flat:
+            raise ValueError(f"gt-noise preset {self.preset!r} is a fitted model, not flat "
+                             "parameters: see .model")
         return {name: getattr(self, name) for name in PARAMS}
 
+    def fingerprint(self) -> dict[str, Any]:
+        if self.flat:  # as before the temporal model existed, so cache entries stay valid
+            return {"detector": self.name, "preset": self.preset, "seed": self.seed,
+                    **self.params()}
+        return {"detector": self.name, "preset": self.preset_name, "seed": self.seed,
+                "model": self.model.to_dict()}
+
     def describe(self) -> str:
-        preset = PRESETS[self.preset]
-        changed = [f"{n} {v:g}" for n, v in self.params().items() if v != preset[n]]
+        if self.flat:
+            preset = PRESETS[self.preset]
+            changed = [f"{n} {v:g}" for n, v in self.params().items() if v != preset[n]]
+        else:
+            changed = [f"{n} {v:g}" for n, v in self.overrides.items()]
         extra = f" ({', '.join(changed)})" if changed else ""
-        return f"{self.name} {self.preset} seed {self.seed}{extra}"
+        return f"{self.name} {self.preset_name} seed {self.seed}{extra}"
 
     def input_fingerprint(self, seq: Sequence) -> str:
         """sha256 of the name, length, frame size and gt arrays (what the output depends on)."""
@@ -166,7 +195,10 @@ class GTNoise(Detector):
         digest.update(f"{seq.benchmark}\0{seq.name}\0{info.length}\0{info.width}\0"
                       f"{info.height}\0".encode())
         gt = seq.gt
-        for array in (gt.frame, gt.id, gt.xywh, gt.conf, gt.cls):
+        arrays = (gt.frame, gt.id, gt.xywh, gt.conf, gt.cls)
+        if not self.flat:  # the fitted models also read the visibility column
+            arrays = (*arrays, gt.vis)
+        for array in arrays:
             array = np.ascontiguousarray(array)
             digest.update(f"{array.dtype.str}{array.shape}".encode())
             digest.update(array.tobytes())
@@ -182,81 +214,7 @@ class GTNoise(Detector):
     def simulate(self, gt: Boxes, name: str, length: int, width: int = 0,
                  height: int = 0, classes: dict[int, int] | None = None) -> Boxes:
         """Detections for gt boxes of frames 1..length in a width x height frame (0: unknown)."""
-        streams = np.random.SeedSequence([self.seed, zlib.crc32(name.encode())]).spawn(4)
-        miss_rng, jitter_rng, score_rng, fp_rng = (np.random.default_rng(s) for s in streams)
+        return simulate(self.model, gt, name, self.seed, length, width, height, classes)
 
-        gt = gt.select(np.trunc(gt.conf) != 0)
-        xywh = np.asarray(gt.xywh, np.float64)
-        n = len(gt)
-        occ = np.zeros(n)
-        offsets = np.searchsorted(gt.frame, np.arange(length + 2), side="left")
-        for f in np.unique(gt.frame):
-            a, b = offsets[f], offsets[f + 1]
-            occ[a:b] = occlusion(xywh[a:b])
 
-        p_miss = (self.base_miss + self.occlusion_miss * occ ** 2
-                  + self.small_miss * (xywh[:, 3] < self.small_height))
-        kept = miss_rng.random(n) >= np.clip(p_miss, 0.0, 1.0)
-        tp = xywh[kept].copy()
-        size = np.column_stack([tp[:, 2], tp[:, 3], tp[:, 2], tp[:, 3]])
-        tp += jitter_rng.normal(0.0, 1.0, tp.shape) * self.jitter * size
-        tp[:, 2:] = np.maximum(tp[:, 2:], 1.0)
-        tp_scores = (score_rng.beta(self.tp_score_a, self.tp_score_b, len(tp))
-                     * (1.0 - self.occlusion_score * occ[kept]))
 
-        fp_frames, fp_xywh, fp_cls = self._false_positives(fp_rng, gt, offsets, length,
-                                                           width, height, classes)
-        fp_scores = score_rng.beta(self.fp_score_a, self.fp_score_b, len(fp_frames))
-
-        frames = np.concatenate([gt.frame[kept], fp_frames]).astype(np.int64)
-        scores = np.concatenate([tp_scores, fp_scores])
-        order = np.lexsort((-scores, frames))
-        return Boxes(
-            frame=frames[order], id=np.full(len(frames), -1, np.int64),
-            xywh=np.vstack([tp, fp_xywh])[order], conf=scores[order],
-            cls=np.concatenate([map_classes(gt.cls[kept], classes), fp_cls])[order],
-        )
-
-    def _false_positives(self, rng: np.random.Generator, gt: Boxes, offsets: np.ndarray,
-                         length: int, width: int, height: int,
-                         classes: dict[int, int] | None = None
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        counts = rng.poisson(self.fp_per_frame, length) if length else np.zeros(0, np.int64)
-        frames = np.repeat(np.arange(1, length + 1), counts).astype(np.int64)
-        k, n = len(frames), len(gt)
-        if k == 0:
-            return frames, np.zeros((0, 4)), np.zeros(0, np.int64)
-        known = bool(width and height and width > 0 and height > 0)
-        if known:
-            span = np.array([width, height], np.float64)
-        elif n:
-            span = np.maximum((gt.xywh[:, :2] + gt.xywh[:, 2:4]).max(axis=0), 1.0)
-        else:
-            span = np.array([640.0, 480.0])
-        first, count = offsets[frames], offsets[frames + 1] - offsets[frames]
-        has_gt = count > 0
-        pick = rng.random((k, 2))
-        angle = rng.uniform(0.0, 2 * np.pi, k)
-        distance = rng.uniform(1.0, 3.0, k)
-        uniform = rng.random((k, 2)) * span
-        if n:
-            # Size and class from a random gt box of the frame (else of the sequence), position
-            # near another random gt box of the frame (else uniform).
-            source = np.where(has_gt, first + (pick[:, 0] * count).astype(np.int64),
-                              (pick[:, 0] * n).astype(np.int64))
-            source = np.minimum(source, n - 1)
-            anchor = np.minimum(first + (pick[:, 1] * count).astype(np.int64), n - 1)
-            wh = gt.xywh[source, 2:4].astype(np.float64)
-            cls = map_classes(gt.cls[source], classes)
-            anchor_wh = gt.xywh[anchor, 2:4]
-            shift = np.column_stack([np.cos(angle), np.sin(angle)]) * distance[:, None] * anchor_wh
-            near = gt.xywh[anchor, :2] + anchor_wh / 2 + shift
-            centre = np.where(has_gt[:, None], near, uniform)
-        else:
-            wh = np.tile(span / [20.0, 10.0], (k, 1))
-            cls = np.full(k, -1, np.int64)
-            centre = uniform
-        xy = centre - wh / 2
-        if known:
-            xy = np.clip(xy, 0.0, np.maximum(span - wh, 0.0))
-        return frames, np.column_stack([xy, wh]), cls

@@ -2,7 +2,9 @@
 
 Accuracy must match to 1e-6 (runs are deterministic, so any change is a change of behaviour).
 Speed is judged only by ratios measured in the same run, each variant's FPS over `constvel`'s
-(conventions.md, "Timing"): absolute FPS on shared machines is noise.
+(conventions.md, "Timing"): absolute FPS on shared machines is noise. An experiment run with
+several seeds is compared seed by seed (`.../seed3/...` keys, as its units'); one seed keeps
+the keys it always had.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import pandas as pd
 
 from roadtrack.datasets.atomic import write_text_atomic
 from roadtrack.datasets.textio import DataError
+from roadtrack.harness.runs.experiments import seed_tag
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED
 
 ACCURACY_TOLERANCE = 1e-6
@@ -24,26 +27,43 @@ SPEED_FLOOR = 0.8  # a ratio may fall to 0.8 of the baseline's before it fails
 BASELINE_MOTION = "constvel"
 
 
+def _tags(metrics: pd.DataFrame) -> list[str]:
+    """Each row's seed as unit keys show it: `seed3` where its experiment ran several seeds
+    (compared per seed), nothing with one (so single-seed baselines keep their keys)."""
+    if "seed" not in metrics:
+        return [""] * len(metrics)
+    counts = metrics.groupby("experiment")["seed"].nunique()
+    return [seed_tag(int(s), int(counts[e]))
+            for e, s in zip(metrics["experiment"], metrics["seed"], strict=True)]
+
+
+def _key(*parts: str) -> str:
+    return "/".join(p for p in parts if p)
+
+
 def accuracy(metrics: pd.DataFrame) -> dict[str, dict[str, float]]:
-    """`experiment/variant/sequence` -> every scorer column."""
-    return {f"{r.experiment}/{r.variant}/{r.sequence}": {c: float(getattr(r, c)) for c in COLUMNS}
-            for r in metrics.itertuples(index=False)}
+    """`experiment/variant[/seedN]/sequence` -> every scorer column."""
+    return {_key(r.experiment, r.variant, tag, r.sequence): {c: float(getattr(r, c))
+                                                             for c in COLUMNS}
+            for r, tag in zip(metrics.itertuples(index=False), _tags(metrics), strict=True)}
 
 
 def speed_ratios(metrics: pd.DataFrame) -> dict[str, float]:
-    """`experiment/variant` -> COMBINED FPS over the experiment's constvel COMBINED FPS.
+    """`experiment/variant[/seedN]` -> COMBINED FPS over the experiment's constvel COMBINED
+    FPS (of the same seed).
 
     From `FPS_floor` (each frame's fastest timed pass): measured here on a quiet machine, the
     median pass's ratios moved by up to 30 % between identical runs, the floor's by 1-2 %."""
     out = {}
-    combined = metrics[metrics["sequence"] == COMBINED]
-    for experiment, rows in combined.groupby("experiment", sort=False):
+    combined = metrics.assign(tag=_tags(metrics))
+    combined = combined[combined["sequence"] == COMBINED]
+    for (experiment, tag), rows in combined.groupby(["experiment", "tag"], sort=False):
         base = rows[(rows["motion"] == BASELINE_MOTION) & (rows["params"] == "{}")]
         if base.empty:
             continue
         for r in rows.itertuples(index=False):
-            out[f"{experiment}/{r.variant}"] = (float(r.FPS_floor)
-                                                / float(base["FPS_floor"].iloc[0]))
+            out[_key(experiment, r.variant, tag)] = (float(r.FPS_floor)
+                                                     / float(base["FPS_floor"].iloc[0]))
     return out
 
 

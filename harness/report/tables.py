@@ -4,6 +4,9 @@ Each table is a tidy frame: one row per (block, tracker, source), `source` being
 "paper" or "diff" (ours - paper). A row of ours that has a paper counterpart is followed by
 that paper row and the difference; trackers we cannot run (the paper's peers) are "paper"
 rows alone. The same rows render as Markdown, CSV and LaTeX, so the three never disagree.
+An experiment run with several seeds gives the mean over seeds ± its standard error, marked
+where it differs from the experiment's first variant (`report/seeds.py`); the frame then also
+holds `seeds`, `<metric>_se` and `marked` (the metrics marked), and CSV writes them.
 """
 
 from __future__ import annotations
@@ -17,6 +20,16 @@ import pandas as pd
 
 from roadtrack.datasets.atomic import write_text_atomic
 from roadtrack.harness.report import paper_values
+from roadtrack.harness.report.seeds import (
+    SE_TEXT,
+    Estimate,
+    detections_text,
+    estimates,
+    format_estimate,
+    mark_text,
+    seed_count,
+    seeds_text,
+)
 from roadtrack.harness.scoring.score import COMBINED
 
 ROMAN = {1: "I", 2: "II", 3: "III", 4: "IV"}
@@ -25,6 +38,9 @@ METRICS = (
 )
 COUNTS = ("IDS", "FN")
 FRAME_COLUMNS = ("block", "tracker", "source", *METRICS)
+# With several seeds: how many, each metric's mean beside its standard error, what is marked.
+SEEDED_COLUMNS = ("block", "tracker", "source", "seeds",
+                  *(c for m in METRICS for c in (m, f"{m}_se")), "marked")
 MOTION_NAMES = {
     "constvel": "Const. Vel", "socialforce": "SF", "rvo": "RVO", "simcai": "RoadTrack (SimCAI)",
 }
@@ -66,6 +82,7 @@ UNITS_TEXT = (
 LATEX_ESCAPES = {
     "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
     "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+    "±": r"$\pm$",
 }
 
 
@@ -114,11 +131,15 @@ def latex_escape(text: str) -> str:
     return "".join(LATEX_ESCAPES.get(ch, ch) for ch in text)
 
 
-def _cell(value: object, column: str, source: str) -> str:
-    """Counts whole, ratios to one decimal, differences signed; missing is empty."""
+def _cell(value: object, column: str, source: str, se: object = None,
+          marked: bool = False) -> str:
+    """Counts whole, ratios to one decimal, differences signed; missing is empty. A mean over
+    seeds (an `se` given) is 'mean ± se', counts too, to one decimal, MARK appended if marked."""
     if value is None or pd.isna(value):
         return ""
     number = float(value)
+    if se is not None and not pd.isna(se):
+        return format_estimate(Estimate(number, float(se), marked))
     if column in COUNTS:
         return f"{round(number):+d}" if source == "diff" else f"{round(number):d}"
     if source == "diff":
@@ -129,9 +150,13 @@ def _cell(value: object, column: str, source: str) -> str:
 def _formatted(frame: pd.DataFrame) -> pd.DataFrame:
     """The frame as the strings Markdown and LaTeX print."""
     text = frame[["block", "tracker", "source"]].astype(str)
+    seeded = "seeds" in frame
     for column in METRICS:
-        text[column] = [_cell(v, column, s) for v, s in zip(frame[column], frame["source"],
-                                                            strict=True)]
+        ses = frame[f"{column}_se"] if seeded else [None] * len(frame)
+        marks = frame["marked"] if seeded else [""] * len(frame)
+        text[column] = [_cell(v, column, s, e, column in str(m).split())
+                        for v, s, e, m in zip(frame[column], frame["source"], ses, marks,
+                                              strict=True)]
     return text
 
 
@@ -197,10 +222,17 @@ def _paper_only(number: int, block: str, trackers: list[str] | None = None,
 
 
 def _to_frame(rows: list[dict[str, object]]) -> pd.DataFrame:
-    """Rows in FRAME_COLUMNS order; counts as nullable integers so CSV writes them whole."""
-    frame = pd.DataFrame(rows, columns=list(FRAME_COLUMNS))
-    for column in METRICS:
+    """Rows in FRAME_COLUMNS order (SEEDED_COLUMNS where a row is a mean over seeds); counts
+    as nullable integers so CSV writes them whole (not so a mean over seeds: it is not)."""
+    seeded = any("seeds" in r for r in rows)
+    frame = pd.DataFrame(rows, columns=list(SEEDED_COLUMNS if seeded else FRAME_COLUMNS))
+    numeric = [*METRICS, *(f"{c}_se" for c in METRICS)] if seeded else METRICS
+    for column in numeric:
         frame[column] = pd.to_numeric(frame[column]).astype("Float64")
+    if seeded:
+        frame["seeds"] = pd.to_numeric(frame["seeds"]).astype("Int64")
+        frame["marked"] = frame["marked"].fillna("")
+        return frame
     for column in COUNTS:
         frame[column] = frame[column].round().astype("Int64")
     return frame
@@ -246,12 +278,16 @@ def _experiment(metrics: pd.DataFrame, number: int, name: str) -> pd.DataFrame:
     return rows
 
 
+def _run_order(rows: pd.DataFrame) -> list[Variant]:
+    """The experiment's variants in run order: the config's first motion model first."""
+    unique = rows.drop_duplicates("variant")
+    return [Variant(str(r.variant), str(r.motion), _params_empty(r.params))
+            for r in unique.itertuples(index=False)]
+
+
 def _variants(rows: pd.DataFrame) -> list[Variant]:
     """The experiment's variants in run order, RoadTrack first."""
-    unique = rows.drop_duplicates("variant")
-    found = [Variant(str(r.variant), str(r.motion), _params_empty(r.params))
-             for r in unique.itertuples(index=False)]
-    return sorted(found, key=lambda v: not v.roadtrack)
+    return sorted(_run_order(rows), key=lambda v: not v.roadtrack)
 
 
 NO_ROADTRACK = ("{name}: no RoadTrack variant (simcai with its default parameters) was run, "
@@ -263,12 +299,28 @@ def _roadtrack(variants: list[Variant]) -> list[Variant]:
     return [v for v in variants if v.roadtrack]
 
 
-def _values(rows: pd.DataFrame, number: int, variant: Variant, sequence: str) -> dict[str, float]:
+def _per_seed(rows: pd.DataFrame, variant: str, sequence: str) -> dict[int, dict[str, float]]:
+    match = rows[(rows["variant"] == variant) & (rows["sequence"] == sequence)]
+    return {int(r["seed"]): ours_values(r) for _, r in match.iterrows()}
+
+
+def _values(rows: pd.DataFrame, number: int, variant: Variant, sequence: str
+            ) -> dict[str, object]:
+    """A variant's values on `sequence` (or COMBINED). With several seeds: the mean over the
+    seeds' rows, `<metric>_se`, `seeds`, and `marked`: the metrics whose difference from the
+    experiment's first variant, paired by seed, exceeds twice its standard error."""
     match = rows[(rows["variant"] == variant.variant) & (rows["sequence"] == sequence)]
     if match.empty:
         raise ValueError(f"table {number}: variant {variant.variant!r} of experiment "
                          f"{rows['experiment'].iloc[0]!r} has no {sequence} row")
-    return ours_values(match.iloc[0])
+    if seed_count(rows) < 2:
+        return ours_values(match.iloc[0])
+    first = _run_order(rows)[0].variant
+    own = _per_seed(rows, variant.variant, sequence)
+    found = estimates(own, METRICS, None if variant.variant == first
+                      else _per_seed(rows, first, sequence))
+    return ({c: e.mean for c, e in found.items()} | {f"{c}_se": e.se for c, e in found.items()}
+            | {"seeds": len(own), "marked": " ".join(c for c, e in found.items() if e.marked)})
 
 
 def _sequences(rows: pd.DataFrame) -> list[str]:
@@ -280,8 +332,9 @@ def _first(rows: pd.DataFrame, column: str) -> str:
 
 
 def _data_text(rows: pd.DataFrame) -> str:
-    """'<label>: <detections> (sequences ...)', how the caption names one experiment's data."""
-    detections = "; ".join(str(d) for d in rows["detections"].drop_duplicates())
+    """'<label>: <detections> (sequences ...)', how the caption names one experiment's data;
+    several seeds are named once ('gt-noise maskrcnn-like seeds 0-4')."""
+    detections = "; ".join(detections_text(rows))
     return (f"{_first(rows, 'label')}: {detections} ({_first(rows, 'dataset').upper()} "
             f"{_first(rows, 'split')} sequences {', '.join(_sequences(rows))})")
 
@@ -420,8 +473,26 @@ def build_table(number: int, metrics: pd.DataFrame, experiments: list[str],
         data += "".join(" " + NO_ROADTRACK.format(name=name)
                         for name, b in zip(experiments, blocks, strict=True)
                         if not _roadtrack(_variants(b)))
-    caption = " ".join([text, data, MOTA_TEXT, UNITS_TEXT, FPS_TEXT, *(notes or [])])
+    caption = " ".join([text, data, *_seeds_notes(blocks), MOTA_TEXT, UNITS_TEXT, FPS_TEXT,
+                        *(notes or [])])
     return PaperTable(number, TITLES[number], caption, _to_frame(rows))
+
+
+def _seeds_notes(blocks: list[pd.DataFrame]) -> list[str]:
+    """What the ± and the marks mean, for the experiments run with several seeds."""
+    out = []
+    for rows in blocks:
+        n = seed_count(rows)
+        if n < 2:
+            continue
+        first = _run_order(rows)[0].name
+        out.append(f"{_first(rows, 'label')}: {n} seeds ({seeds_text(rows['seed'])}) of the "
+                   "simulated detections; each value of ours is the mean over seeds of that "
+                   f"seed's value (COMBINED: all sequences of the seed) ± its standard error; "
+                   f"{mark_text(first)}; diff = mean - paper.")
+    if out:
+        out.append(SE_TEXT[0].upper() + SE_TEXT[1:] + ".")
+    return out
 
 
 def write_table(table: PaperTable, folder: Path) -> list[Path]:

@@ -19,12 +19,12 @@ from roadtrack.harness.runs.units import file_sha256, load_sequence, read_record
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED, SequenceInput, score
 
 KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
-               "detections", "sequence")
+               "seed", "detections", "sequence")
 METRIC_COLUMNS = (*KEY_COLUMNS, *COLUMNS, "FPS", "agents_per_frame", "FPS_floor")
-TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "sequence", "frames",
-                  "detections", "agents_per_frame", "fps", "tracker_s", "predict_ms", "cost_ms",
-                  "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms", "repeats",
-                  "fps_floor")
+TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "seed", "sequence",
+                  "frames", "detections", "agents_per_frame", "fps", "tracker_s", "predict_ms",
+                  "cost_ms", "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms",
+                  "repeats", "fps_floor")
 
 
 def _record(unit: Unit) -> dict[str, Any]:
@@ -38,7 +38,8 @@ def _record(unit: Unit) -> dict[str, Any]:
 def _timing_row(unit: Unit, record: dict[str, Any]) -> dict[str, Any]:
     return {
         "experiment": unit.experiment, "dataset": unit.dataset, "split": unit.split,
-        "variant": unit.variant, "motion": unit.motion, "sequence": unit.sequence,
+        "variant": unit.variant, "motion": unit.motion, "seed": unit.seed,
+        "sequence": unit.sequence,
         "frames": record["frames"], "detections": record["detections"],
         "agents_per_frame": record["detections"] / max(record["frames"], 1),
         "fps": record["fps"], "tracker_s": record["tracker_s"],
@@ -63,10 +64,10 @@ def collect(config: Config, units: list[Unit], with_scores: bool = True
     timings = pd.DataFrame([_timing_row(u, records[u.key]) for u in units],
                            columns=list(TIMING_COLUMNS))
     rows = []
-    groups: dict[tuple[str, str], list[Unit]] = {}
+    groups: dict[tuple[str, str, int], list[Unit]] = {}  # COMBINED is per variant and seed
     for unit in units:
-        groups.setdefault((unit.experiment, unit.variant), []).append(unit)
-    for (name, variant), own in groups.items():
+        groups.setdefault((unit.experiment, unit.variant, unit.seed), []).append(unit)
+    for (name, variant, seed), own in groups.items():
         scored = [u for u in own if u.split == "train"] if with_scores else []
         seqs = {u.sequence: load_sequence(u.dataset, u.root, u.sequence, u.split, u.fps)
                 for u in scored}
@@ -80,7 +81,7 @@ def collect(config: Config, units: list[Unit], with_scores: bool = True
         grid = next(v.grid for v in variants(config, exp) if v.name == variant)
         base = {"experiment": name, "label": exp.label, "dataset": exp.dataset,
                 "split": exp.split, "variant": variant, "motion": own[0].motion,
-                "params": json.dumps(grid, sort_keys=True),
+                "params": json.dumps(grid, sort_keys=True), "seed": seed,
                 "detections": records[own[0].key]["detections_caption"]}
         for u in scored:
             if u.sequence in scores.sequences:

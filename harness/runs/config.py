@@ -185,6 +185,7 @@ def _parse(path: Path, data: Any) -> Config:
         motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file
-    experiments = parse_experiments(path, data.get("experiments"))
+    experiments = parse_experiments(path, data.get("experiments"),
+                                    {k: v.detections for k, v in datasets.items()})
     tables = parse_tables(path, data.get("tables"), experiments)
     return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path))

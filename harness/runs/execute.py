@@ -178,11 +178,14 @@ def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | No
 
 def _submissions(folder: Path, units: list[Unit]) -> list[str]:
     out = []
-    for variant in dict.fromkeys(u.variant for u in units if u.split == "test"):
-        own = [u for u in units if u.variant == variant and u.split == "test"]
+    for variant, tag in dict.fromkeys((u.variant, u.seed_tag) for u in units
+                                      if u.split == "test"):
+        own = [u for u in units if (u.variant, u.seed_tag) == (variant, tag)
+               and u.split == "test"]
         data = Path(own[0].outputs).parent
-        archive = zip_submission(data, [u.sequence for u in own],
-                                 f"roadtrack-{slug(variant)}", data.parts[-3])
-        out.append(f"{variant}: submission for the benchmark server written to "
+        name = "-".join(["roadtrack", slug(variant), *([tag] if tag else [])])
+        archive = zip_submission(data, [u.sequence for u in own], name, data.parts[-3])
+        shown = f"{variant} {tag}" if tag else variant
+        out.append(f"{shown}: submission for the benchmark server written to "
                    f"{archive.relative_to(folder)} ({', '.join(u.sequence for u in own)})")
     return out

@@ -1,12 +1,15 @@
 """Experiments of a config, their variants (parameter grids) and the units a run executes.
 
 An experiment is one dataset, one detection source and one or more motion models. A list
-among its parameters is a grid: every point of the cartesian product is a variant. A unit is
-one variant on one sequence: the grain of parallelism, resumption and timing.
+among its parameters is a grid: every point of the cartesian product is a variant. Several
+seeds of simulated detections (`seed: [0, 1, 2]`, `seeds: 3`) repeat every variant once a
+seed: the spread the tables show as error bars. A unit is one variant, seed and sequence: the
+grain of parallelism, resumption and timing.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,7 +33,7 @@ if TYPE_CHECKING:
 
 EXPERIMENT_KEYS = {
     "dataset", "label", "split", "sequences", "missing", "motion", "detections", "min_score",
-    "seed", "embedder", "weights", "repeats", "params", "tracker",
+    "seed", "seeds", "embedder", "weights", "repeats", "params", "tracker",
 }
 TABLE_NUMBERS = (1, 2, 3, 4)
 
@@ -46,7 +49,7 @@ class Experiment:
     motion: tuple[str, ...] = ("simcai",)
     detections: str | None = None
     min_score: float | None = None
-    seed: int = 0
+    seeds: tuple[int, ...] = (0,)  # of simulated detections; several: error bars
     embedder: str | None = None
     weights: str | None = None
     repeats: int = 1
@@ -90,13 +93,32 @@ class Unit:
     outputs: str  # the output file
     record: str  # the unit's JSON record, written last
     inputs: str = ""  # fingerprint of the sequence's data (gt, det files, frames, meta)
+    seed_tag: str = ""  # "seed3" where its experiment runs several seeds, else ""
 
     @property
     def key(self) -> str:
-        return f"{self.experiment}/{self.variant}/{self.sequence}"
+        return "/".join(p for p in (self.experiment, self.variant, self.seed_tag, self.sequence)
+                        if p)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+def seed_tag(seed: int, count: int) -> str:
+    """How a seed shows in unit keys, paths and regress keys, its experiment running `count`
+    seeds: nowhere with one (a single-seed run keeps the names it always had), `seed3` with
+    several."""
+    return f"seed{seed}" if count > 1 else ""
+
+
+def takes_seed(spec: str) -> bool:
+    """Whether a detection source's output depends on the seed: its constructor takes one
+    (as `detector_for` passes it) and not only for random-init weights (maskrcnn's: a run
+    always loads a weights file, so every seed would detect the same)."""
+    from roadtrack.harness.detection.base import DETECTORS
+
+    params = inspect.signature(DETECTORS[parse_spec(spec)[0]]).parameters
+    return "seed" in params and "random_init" not in params
 
 
 def slug(text: str) -> str:
@@ -150,8 +172,58 @@ def _embedder(path: Path, key: str, value: Any) -> str | None:
     return value
 
 
-def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
+def _one_seed(path: Path, key: str, value: Any, what: str = "a whole number") -> int:
+    seed = expect(path, key, value, (int,), what)
+    if seed < 0:  # numpy's generators refuse it, but only deep in a run
+        raise ConfigError(path, f"{key}: must be >= 0, found {seed}", key)
+    return seed
+
+
+def _seeds(path: Path, where: str, data: dict[str, Any]) -> tuple[int, ...]:
+    """`seed: 3`, `seed: [0, 1, 2]` (distinct) or `seeds: N` (0..N-1), one of them."""
+    if "seed" in data and "seeds" in data:
+        raise ConfigError(path, f"{where}.seeds: give {where}.seed (one, or a list) or "
+                                f"{where}.seeds (a count), not both", f"{where}.seeds")
+    if "seeds" in data:
+        count = expect(path, f"{where}.seeds", data["seeds"], (int,),
+                       "a whole number of seeds (seeds 0 to N-1)")
+        if count < 1:
+            raise ConfigError(path, f"{where}.seeds: must be at least 1, found {count}",
+                              f"{where}.seeds")
+        return tuple(range(count))
+    value = data.get("seed", 0)
+    if not isinstance(value, list):
+        return (_one_seed(path, f"{where}.seed", value,
+                          "a whole number, or a list of distinct ones"),)
+    if not value:
+        raise ConfigError(path, f"{where}.seed: an empty list of seeds", f"{where}.seed")
+    seeds = [_one_seed(path, f"{where}.seed.{i}", v) for i, v in enumerate(value)]
+    for i, seed in enumerate(seeds):
+        if seed in seeds[:i]:
+            raise ConfigError(path, f"{where}.seed: seed {seed} is given twice (a repeat "
+                                    "would be identical)", f"{where}.seed.{i}")
+    return tuple(seeds)
+
+
+def check_seeded(path: Path | str, key: str, seeds: tuple[int, ...], spec: str) -> None:
+    """Several seeds need detections that take one: otherwise every seed repeats one run.
+    An unknown source is left to the check that names it (its own key)."""
+    try:
+        seeded = len(seeds) < 2 or takes_seed(spec)
+    except ValueError:
+        return
+    if not seeded:
+        raise ConfigError(path, f"{key}: {len(seeds)} seeds, but the detections ({spec}) take "
+                                "no seed, so every seed would give the same numbers; give one "
+                                "seed, or simulated detections (gt-noise)", key)
+
+
+def parse_experiment(path: Path, name: str, data: Any,
+                     option_detections: dict[str, str | None] | None = None) -> Experiment:
+    """One experiment; `option_detections`: the datasets' `detections` options (the source
+    where the experiment names none)."""
     where = f"experiments.{name}"
+    option_detections = option_detections or {}
     expect(path, where, data, (dict,), "a mapping")
     no_unknown(path, where, set(data), EXPERIMENT_KEYS)
     if "dataset" not in data:
@@ -196,9 +268,10 @@ def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
     if min_score is not None and math.isnan(min_score):  # NaN keeps no detection at all
         raise ConfigError(path, f"{where}.min_score: must be a number, found NaN",
                           f"{where}.min_score")
-    seed = expect(path, f"{where}.seed", data.get("seed", 0), (int,), "a whole number")
-    if seed < 0:  # numpy's generators refuse it, but only deep in a run
-        raise ConfigError(path, f"{where}.seed: must be >= 0, found {seed}", f"{where}.seed")
+    seeds = _seeds(path, where, data)
+    spec = detections or option_detections.get(dataset[0])
+    if spec is not None:
+        check_seeded(path, f"{where}.{'seeds' if 'seeds' in data else 'seed'}", seeds, spec)
     return Experiment(
         name=name, dataset=dataset[0],
         label=_optional(path, f"{where}.label", data.get("label"), (str,), "text") or name,
@@ -207,13 +280,15 @@ def parse_experiment(path: Path, name: str, data: Any) -> Experiment:
         missing=missing, motion=motion,
         detections=detections,
         min_score=None if min_score is None else float(min_score),
-        seed=seed, embedder=_embedder(path, f"{where}.embedder", data.get("embedder")),
+        seeds=seeds, embedder=_embedder(path, f"{where}.embedder", data.get("embedder")),
         weights=_optional(path, f"{where}.weights", data.get("weights"), (str,), "a file path"),
         repeats=repeats, params={k: dict(v) for k, v in params.items()}, tracker=dict(tracker),
     )
 
 
-def parse_experiments(path: Path, data: Any) -> dict[str, Experiment]:
+def parse_experiments(path: Path, data: Any,
+                      option_detections: dict[str, str | None] | None = None
+                      ) -> dict[str, Experiment]:
     sections = expect(path, "experiments", data or {}, (dict,),
                       "a mapping of experiment name to its settings")
     out = {}
@@ -222,7 +297,7 @@ def parse_experiments(path: Path, data: Any) -> dict[str, Experiment]:
         if name != slug(name) or not name:
             raise ConfigError(path, f"experiments: name {name!r} may hold only letters, digits "
                                     "and = . - +", f"experiments.{name}")
-        out[name] = parse_experiment(path, name, section)
+        out[name] = parse_experiment(path, name, section, option_detections)
     return out
 
 

@@ -4,6 +4,8 @@
 so the same config on the same code resumes where it stopped, and nothing else mixes in.
 Each unit also carries the fingerprint of its sequence's data (`input_fingerprint`), checked
 against its record: data changed in place reruns the units that read it.
+Several seeds plan one unit per (variant, seed, sequence), the seed in their keys and paths
+(`experiments.seed_tag`); one seed plans exactly what it always did.
 Every parameter is resolved here, once, by one precedence (docs/experiments.md): detections
 (the experiment's, else the dataset's option, else public where the sequence has det files,
 else gt-noise), min_score, motion and tracker parameters (`variants`).
@@ -24,7 +26,14 @@ from roadtrack.datasets.sequence import Sequence
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.detection.stage import default_detections
 from roadtrack.harness.runs.config import Config
-from roadtrack.harness.runs.experiments import Experiment, Unit, slug, variants
+from roadtrack.harness.runs.experiments import (
+    Experiment,
+    Unit,
+    check_seeded,
+    seed_tag,
+    slug,
+    variants,
+)
 from roadtrack.harness.runs.units import load_sequence
 
 
@@ -113,6 +122,7 @@ def plan(config: Config, root: Path, cache_dir: Path | None
         fps = config.fps(exp.dataset)
         min_score = exp.min_score if exp.min_score is not None else config.min_score(exp.dataset)
         grid = variants(config, exp)
+        cache = None if cache_dir is None else str(cache_dir)
         for seq_name in sequences:
             seq = load_sequence(exp.dataset, str(root), seq_name, exp.split, fps)
             if seq.gt is None and not seq.det_files():
@@ -122,24 +132,40 @@ def plan(config: Config, root: Path, cache_dir: Path | None
                 notes[name].append(f"{seq_name}: no gt in a train split, nothing to score: "
                                    "not run")
                 continue
-            spec = (exp.detections or config.options(exp.dataset).detections
-                    or default_detections(seq))
+            given = exp.detections or config.options(exp.dataset).detections
+            spec = given or default_detections(seq)
+            # a default source is known only now, per sequence (public where det files are)
+            what = "detections" if given else "default detections"
+            check_seeded(config.path or "<command line>",
+                         f"experiments.{name} ({seq_name}'s {what})", exp.seeds, spec)
             inputs = input_fingerprint(seq)
-            for variant in grid:
-                out = (Path("outputs") / name / slug(variant.name)
-                       / f"{seq.benchmark}-{exp.split}" / "roadtrack" / "data" / f"{seq_name}.txt")
-                units.append(Unit(
-                    experiment=name, variant=variant.name, dataset=exp.dataset, split=exp.split,
-                    sequence=seq_name, root=str(root), fps=fps, detections=spec, seed=exp.seed,
-                    min_score=min_score, embedder=exp.embedder, weights=exp.weights,
-                    cache_dir=None if cache_dir is None else str(cache_dir),
-                    motion=variant.motion, motion_params=variant.motion_params,
-                    tracker_params=variant.tracker_params, repeats=exp.repeats,
-                    frames=seq.info.length, outputs=str(out),
-                    record=str(Path("units") / f"{name}__{slug(variant.name)}__{seq_name}.json"),
-                    inputs=inputs,
-                ))
+            for seed in exp.seeds:
+                tag = seed_tag(seed, len(exp.seeds))
+                for variant in grid:
+                    units.append(Unit(
+                        experiment=name, variant=variant.name, dataset=exp.dataset,
+                        split=exp.split, sequence=seq_name, root=str(root), fps=fps,
+                        detections=spec, seed=seed, min_score=min_score, embedder=exp.embedder,
+                        weights=exp.weights, cache_dir=cache,
+                        motion=variant.motion, motion_params=variant.motion_params,
+                        tracker_params=variant.tracker_params, repeats=exp.repeats,
+                        frames=seq.info.length, inputs=inputs, seed_tag=tag,
+                        **_paths(name, variant.name, tag, f"{seq.benchmark}-{exp.split}", seq_name),
+                    ))
     return units, notes
+
+
+def _paths(experiment: str, variant: str, tag: str, benchmark: str, sequence: str
+           ) -> dict[str, str]:
+    """A unit's output file and record, relative to the run folder. Several seeds add a
+    `seed<N>` folder below the variant's (TrackEval's tracker folder is then the variant's
+    seed) and a `__seed<N>` part to the record's name; one seed adds nothing."""
+    folder = Path("outputs") / experiment / slug(variant)
+    if tag:
+        folder = folder / tag
+    stem = "__".join([experiment, slug(variant), *([tag] if tag else []), sequence])
+    return {"outputs": str(folder / benchmark / "roadtrack" / "data" / f"{sequence}.txt"),
+            "record": str(Path("units") / f"{stem}.json")}
 
 
 def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
@@ -150,7 +176,9 @@ def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
         experiments[name] = {
             "dataset": exp.dataset, "label": exp.label, "split": exp.split,
             "sequences": list(dict.fromkeys(u.sequence for u in own)),
-            "seed": exp.seed, "repeats": exp.repeats, "embedder": exp.embedder,
+            # one seed as the int it always was: a single-seed run keeps its folder's hash
+            "seed": exp.seeds[0] if len(exp.seeds) == 1 else list(exp.seeds),
+            "repeats": exp.repeats, "embedder": exp.embedder,
             "variants": {v.name: {"motion": v.motion, "grid": v.grid,
                                   "motion_params": v.motion_params,
                                   "tracker_params": v.tracker_params}

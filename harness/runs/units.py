@@ -108,7 +108,7 @@ def _record(unit: Unit, timing: Timing, n_dets: int, detector: Detector,
     record = {
         "unit": unit.key, "experiment": unit.experiment, "variant": unit.variant,
         "motion": unit.motion, "dataset": unit.dataset, "split": unit.split,
-        "sequence": unit.sequence, "detections": n_dets,
+        "seed": unit.seed, "sequence": unit.sequence, "detections": n_dets,
         "detections_caption": caption(detector), "detection_params": stage.key["source"],
         "outputs": str(Path(unit.outputs).relative_to(Path(unit.record).parents[1])),
         "outputs_sha256": file_sha256(unit.outputs), "inputs": unit.inputs,
@@ -126,8 +126,9 @@ def run_group(group: tuple[Unit, ...]) -> list[dict[str, Any]]:
     record, are written when its passes are done.
     """
     unit = group[0]
-    if any((u.experiment, u.sequence) != (unit.experiment, unit.sequence) for u in group):
-        raise ValueError("a group is the units of one experiment on one sequence")
+    if any((u.experiment, u.seed, u.sequence) != (unit.experiment, unit.seed, unit.sequence)
+           for u in group):
+        raise ValueError("a group is the units of one experiment, seed and sequence")
     seq, detector, dets, features, stage = _detections(unit, unit.min_score)
     trackers = [make_tracker(u.motion, u.motion_params, u.tracker_params) for u in group]
     records: list[dict[str, Any]] = []
@@ -146,8 +147,9 @@ GROUP_LIMIT = 8
 
 
 def groups_of(units: list[Unit], limit: int = GROUP_LIMIT) -> list[tuple[Unit, ...]]:
-    """Units by (experiment, sequence), in their first unit's order, `limit` at most a group."""
-    out: dict[tuple[str, str], list[Unit]] = {}
+    """Units by (experiment, seed, sequence), the ones that share detections, in their first
+    unit's order, `limit` at most a group."""
+    out: dict[tuple[str, int, str], list[Unit]] = {}
     for u in units:
-        out.setdefault((u.experiment, u.sequence), []).append(u)
+        out.setdefault((u.experiment, u.seed, u.sequence), []).append(u)
     return [tuple(g[i:i + limit]) for g in out.values() for i in range(0, len(g), limit)]
