@@ -7,11 +7,14 @@ datasets:
   traf: {fps: 30}   # the TRAF files carry no frame rate; the paper's videos run at 30 fps
 experiments:
   # Tables I and IV: TRAF has no detections of its own; the paper ran Mask R-CNN, the harness
-  # simulates its errors from the gt (gt-noise maskrcnn-like), the same for every model.
+  # simulates its errors from the gt with the paper-traf preset (the MOT17 FRCNN fit, set to
+  # the paper's reported FN% and MOTP: docs/detections.md), the same for every model, five
+  # seeds: tables print mean ± standard error. gt-noise:maskrcnn-like gives the old numbers.
   traf:
     dataset: traf
     label: TRAF gt
-    detections: gt-noise:maskrcnn-like
+    detections: gt-noise:paper-traf
+    seeds: 5
     motion: [constvel, socialforce, rvo, simcai]
   # Table II: KITTI-16 is a MOT15 test sequence (no public gt): tracked and written as a
   # submission when it is under the data root; the train KITTI sequences are scored as a proxy.
