@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test test-fast stress lint bench peers clean regress table1 table2 table3 table4 tables
+.PHONY: install demo test test-fast stress lint bench validate peers clean regress table1 table2 table3 table4 tables
 
 install: $(STAMP)
 
@@ -49,6 +49,15 @@ bench: install
 	$(THREADS) $(VENV)/bin/harness bench --motion constvel,socialforce,rvo,simcai --dataset traf \
 	  --data-root $(DATA) --json results/bench/traf.json
 	$(THREADS) $(VENV)/bin/harness bench --scaling --repeats 5 --json results/bench/scaling.json
+	$(THREADS) $(VENV)/bin/harness bench --detections gt-noise:mot17-frcnn --dataset mot17 \
+	  --data-root $(DATA) --json results/bench/gtnoise.json
+
+# How far simulated detections are from real ones (docs/detections.md): leave one sequence out.
+validate: install
+	$(THREADS) $(VENV)/bin/harness detect validate --dataset mot17 --detections public --loso \
+	  --seeds 3 --data-root $(DATA) --json results/validate/mot17.json
+	$(THREADS) $(VENV)/bin/harness detect validate --dataset mot15 --detections public:det.txt \
+	  --loso --seeds 3 --data-root $(DATA) --json results/validate/mot15.json
 
 # The paper's tables: results/tables/tableN.{md,csv,tex}, Markdown printed. The data root is
 # $(DATA), as for bench and the tests: $ROADTRACK_DATA, else ../shared/data beside the clone
