@@ -9,10 +9,9 @@ experiments:
     dataset: traf
     label: TRAF gt
     sequences: [TRAF53_5, TRAF53_6]
-    detections: gt-noise:paper-traf   # as Tables I and IV: five seeds, one timed pass each
-    seeds: 5
+    detections: gt-noise:maskrcnn-like
     motion: [constvel, socialforce, rvo, simcai]
-    repeats: 1
+    repeats: 5
   mot17:
     dataset: mot17
     label: MOT17 train
