@@ -138,7 +138,7 @@ def test_fit_recovers_the_model_it_simulated():
     assert se["misses"]["stay"][0] > 0
     np.testing.assert_allclose(model.box.bias, truth.box.bias, atol=0.004)
     # one height and full visibility: only the scale at them is identified, not its parts
-    scale = box_scale(model, np.ones(1), np.array([160.0]))[0]
+    scale = box_scale(model.box, np.ones(1), np.array([160.0]))[0]
     np.testing.assert_allclose(scale, truth.box.sigma, rtol=0.08)
     np.testing.assert_allclose(model.box.rho, truth.box.rho, atol=0.05)
     # a background box that happens to overlap an agent is fitted as riding on it

@@ -33,20 +33,11 @@ from roadtrack.harness.runs.config import load_config
 from roadtrack.harness.runs.plan import plan, resolved, run_folder
 from roadtrack.harness.runs.units import groups_of
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED
+from tests.test_reliability_params import _config, _load_error
 
 SYNTH = "experiments:\n  e:\n    dataset: synth\n    sequences: [sparse-10]\n"
 
 
-def _config(tmp_path: Path, text: str) -> Path:
-    path = tmp_path / "seeds.yaml"
-    path.write_text(text)
-    return path
-
-
-def _load_error(tmp_path: Path, text: str) -> DataError:
-    with pytest.raises(DataError) as caught:
-        load_config(_config(tmp_path, text))
-    return caught.value
 
 
 # -- config ------------------------------------------------------------------------------------
@@ -89,7 +80,7 @@ def test_seed_forms_parse(tmp_path: Path, lines: str, seeds: tuple[int, ...]) ->
 def test_bad_seeds_name_file_key_and_line(tmp_path: Path, lines: str, line: int,
                                           message: str) -> None:
     error = _load_error(tmp_path, SYNTH + lines)
-    assert error.path.endswith("seeds.yaml") and error.line == line, str(error)
+    assert error.path.endswith("bad.yaml") and error.line == line, str(error)
     assert message in str(error)
 
 

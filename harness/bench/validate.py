@@ -16,10 +16,10 @@ median miss run within a factor 1.5; MOTA, IDF1, HOTA within 3 points combined, 
 from __future__ import annotations
 
 import datetime
+import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 STAT_KEYS = ("recall", "precision", "mean_iou", "median_miss_run", "mean_miss_run",
              "p90_miss_run", "fp_per_frame")
@@ -37,11 +37,14 @@ def provenance(dataset: str, detections: str, min_score: float | None, names: li
 
 
 def _mean(values: list[float | None]) -> tuple[float | None, float | None]:
+    """seeds.mean_se over the values that exist, None (not NaN) where there is none: JSON."""
+    from roadtrack.harness.report.seeds import mean_se
+
     kept = [v for v in values if v is not None]
     if not kept:
         return None, None
-    se = float(np.std(kept, ddof=1) / np.sqrt(len(kept))) if len(kept) > 1 else None
-    return float(np.mean(kept)), se
+    mean, se = mean_se(kept)
+    return mean, None if math.isnan(se) else se
 
 
 def detection_comparison(seq, real, simulated: list, eval_classes) -> dict[str, Any]:
@@ -155,12 +158,12 @@ def fold_name(test: str) -> str:
     return "simulated-" + slug(test).lower()
 
 
-def validate(ds, root: Path, folds: list[tuple[list[str], list[str]]], detections: str,
-             min_score: float | None, out: Path, cache: Path | None, seeds: int,
-             motions: tuple[str, ...], track: bool, command: str) -> dict[str, Any]:
+def validate(ds, root: Path, seqs: Mapping[str, Any], folds: list[tuple[list[str], list[str]]],
+             detections: str, min_score: float | None, out: Path, cache: Path | None,
+             seeds: int, motions: tuple[str, ...], track: bool, command: str) -> dict[str, Any]:
     """Fit per fold (fit sequences, test sequences), simulate the test sequences with `seeds`
-    seeds, compare detection statistics and (if `track`) tracking. Writes each fold's preset
-    and the run config under `out`."""
+    seeds, compare detection statistics and (if `track`) tracking. `seqs`: the loaded train
+    sequences by name. Writes each fold's preset and the run config under `out`."""
     from roadtrack.harness.detection.fit import fit_input, fit_model
     from roadtrack.harness.detection.gtnoise import GTNoise
     from roadtrack.harness.detection.presets import write_preset
@@ -171,7 +174,7 @@ def validate(ds, root: Path, folds: list[tuple[list[str], list[str]]], detection
 
     def sequence(name: str) -> Any:
         if name not in loaded:
-            seq = ds.load(root, name, "train")
+            seq = seqs[name]
             loaded[name] = (seq, fit_input(seq, detector.detect_sequence(seq), min_score))
         return loaded[name]
 

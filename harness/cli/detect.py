@@ -81,9 +81,9 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_validate)
 
 
-def _real_sequences(args: argparse.Namespace) -> tuple[object, object, list[str], float | None]:
-    """The dataset, data root, its train sequences with gt and the detections, and the
-    min_score to apply."""
+def _real_sequences(args: argparse.Namespace) -> tuple[object, object, dict, float | None]:
+    """The dataset, data root, its train sequences with gt and the detections (loaded, by
+    name), and the min_score to apply."""
     from roadtrack.datasets import registry
     from roadtrack.harness.detection.stage import parse_spec
     from roadtrack.harness.runs.config import load_config
@@ -100,11 +100,12 @@ def _real_sequences(args: argparse.Namespace) -> tuple[object, object, list[str]
     from roadtrack.harness.detection.stage import detector_for
 
     detector = detector_for(args.detections)
-    names = [n for n in ds.sequences(root, "train") if usable(ds.load(root, n, "train"), detector)]
-    if not names:
+    loaded = {n: ds.load(root, n, "train") for n in ds.sequences(root, "train")}
+    seqs = {n: seq for n, seq in loaded.items() if usable(seq, detector)}
+    if not seqs:
         raise ValueError(f"{ds.name}: no train sequence under {root} has gt and "
                          f"{args.detections} detections")
-    return ds, root, names, min_score
+    return ds, root, seqs, min_score
 
 
 def usable(seq, detector) -> bool:
@@ -137,7 +138,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     detector = detector_for(args.detections)
     inputs = []
     for n in names:
-        seq = ds.load(root, n, "train")
+        seq = available[n]
         inputs.append(fit_input(seq, detector.detect_sequence(seq), min_score))
     names = [i.name for i in inputs]
     model, uncertainty, summary = fit_model(inputs)
@@ -189,9 +190,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
                              "a held-out sequence must not be fitted on")
         folds = [(list(args.fit_sequences), tests)]
     cache = resolve_cache_dir(args.cache_dir, None)
-    result = validate(ds, Path(root), folds, args.detections, min_score, Path(args.out), cache,
-                      args.seeds, tuple(m.lower() for m in args.motion), not args.no_tracking,
-                      _command_line())
+    result = validate(ds, Path(root), available, folds, args.detections, min_score,
+                      Path(args.out), cache, args.seeds, tuple(m.lower() for m in args.motion),
+                      not args.no_tracking, _command_line())
     print(format_validation(result))
     if args.json:
         from roadtrack.harness.cli.run import write_json

@@ -40,7 +40,6 @@ from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.rules import EvalRules
 from roadtrack.harness.detection.noise_model import (
     FEATURES,
-    BetaScores,
     BoxError,
     Clutter,
     MarkovMisses,
@@ -64,9 +63,6 @@ QUANTILES = 21
 LOG_ABS_NORMAL = 0.6351814227  # -E log|Z|, Z ~ N(0, 1): (euler_gamma + log 2) / 2
 MIN_BIN = 20
 RIDGE = 1e-3
-_NO_MISSES, _NO_FP, _NO_SCORES = (MarkovMisses((0.0,) * len(FEATURES), (0.0,) * len(FEATURES),
-                                                (0.0,) * len(FEATURES)),
-                                   ScatteredFalsePositives(0.0), BetaScores())
 
 
 @dataclass(frozen=True)
@@ -264,7 +260,7 @@ def _fit_box(e: np.ndarray, v: np.ndarray, h: np.ndarray, pairs: np.ndarray
     box = BoxError(tuple(bias), tuple(sigma), (0.0,) * 4, tuple(coef[1]), tuple(coef[2]))
     rho = np.zeros(4)
     if len(pairs):
-        scale = box_scale(NoiseModel(_NO_MISSES, box, _NO_FP, _NO_SCORES), v, h)
+        scale = box_scale(box, v, h)
         z = np.clip((e - bias) / scale, -4, 4)
         a, b = z[pairs[:, 0]], z[pairs[:, 1]]
         rho = np.clip((a * b).sum(0) / np.sqrt((a * a).sum(0) * (b * b).sum(0)), 0.0, 0.999)

@@ -19,6 +19,7 @@ from roadtrack.datasets.boxes import Boxes
 from roadtrack.harness.detection import noise_kernels
 from roadtrack.harness.detection.noise_model import (
     BetaScores,
+    BoxError,
     IndependentMisses,
     MarkovMisses,
     NoiseModel,
@@ -133,10 +134,9 @@ def detected_boxes(model: NoiseModel, rng: np.random.Generator, objects: Boxes,
     return out
 
 
-def box_scale(model: NoiseModel, v: np.ndarray, height: np.ndarray) -> np.ndarray:
+def box_scale(box: BoxError, v: np.ndarray, height: np.ndarray) -> np.ndarray:
     """(n, 4) scale of the box error: sigma exp(occlusion_scale (1 - v) + height_scale
     log2(h/128)), the log height clipped to [-3, 3]."""
-    box = model.box
     log_h = np.clip(np.log2(np.maximum(height, 1e-9) / 128.0), -3.0, 3.0)
     return np.array(box.sigma) * np.exp(np.outer(1.0 - v, box.occlusion_scale)
                                         + np.outer(log_h, box.height_scale))
@@ -164,7 +164,7 @@ def box_errors(model: NoiseModel, rng: np.random.Generator, found: Boxes, v: np.
     if box.bias == (0.0,) * 4 and constant and np.all(sigma == sigma[0]):
         xywh += e * sigma[0] * size  # the original model's arithmetic, bit for bit
     else:
-        xywh += (np.array(box.bias) + e * box_scale(model, v, xywh[:, 3])) * size
+        xywh += (np.array(box.bias) + e * box_scale(box, v, xywh[:, 3])) * size
     xywh[:, 2:] = np.maximum(xywh[:, 2:], 1.0)
     return xywh
 

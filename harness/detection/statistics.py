@@ -31,10 +31,9 @@ from scipy.optimize import linear_sum_assignment
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.rules import EvalRules
+from roadtrack.harness.detection.simulate import VISIBILITY_EDGES, visibility_bins
 from roadtrack.harness.scoring.evaldata import scored_gt
 from roadtrack.harness.scoring.similarity import pair_ious
-
-VISIBILITY_EDGES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 def _ratio(num: float, den: float) -> float | None:
@@ -97,7 +96,7 @@ def detection_statistics(
     runs = miss_runs(gt.id, gt.frame, ~matched)
     lengths, counts = np.unique(runs, return_counts=True)
 
-    bins = np.clip(np.digitize(gt.vis, VISIBILITY_EDGES[1:-1]), 0, len(VISIBILITY_EDGES) - 2)
+    bins = visibility_bins(gt.vis)
     n_bins = len(VISIBILITY_EDGES) - 1
     gt_by_vis = np.bincount(bins, minlength=n_bins)
     matched_by_vis = np.bincount(bins[matched], minlength=n_bins)
