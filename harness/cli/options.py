@@ -118,7 +118,19 @@ def refuse(args: argparse.Namespace, dests: tuple[str, ...] | list[str], why: st
 def add_data(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data-root", help="folder holding MOT15/, MOT17/, TRAF/ ... (default: "
                    "$ROADTRACK_DATA, else the config's data_root, else ./data)")
-    p.add_argument("--config", help="harness config file (YAML; docs/experiments.md)")
+    add_config(p)
+
+
+CONFIG_HELP = ("harness config file (YAML; docs/experiments.md); repeat it to merge several: "
+               "later files override earlier ones key by key, so a fragment (e.g. tuned "
+               "motion: {simcai: {tau: 7}}) changes only what it names")
+
+
+def add_config(p: argparse.ArgumentParser, default: str = "") -> None:
+    """`--config FILE`, repeatable: the files in the order given, merged by `load_config`
+    (None: none given). `default` names in the help what the command reads without one."""
+    p.add_argument("--config", action="append", metavar="FILE",
+                   help=CONFIG_HELP + (f" (default {default})" if default else ""))
 
 
 def add_selection(p: argparse.ArgumentParser) -> None:

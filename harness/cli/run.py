@@ -152,7 +152,7 @@ def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1
 
 def run_config(args: argparse.Namespace, repeats: int = 1) -> Config:
     """The config a tracking command runs: the file's experiments, or the short form."""
-    from roadtrack.harness.runs.config import load_config
+    from roadtrack.harness.runs.config import config_names, load_config
 
     config = load_config(args.config)
     if args.motion is not None or args.dataset is not None:
@@ -165,7 +165,7 @@ def run_config(args: argparse.Namespace, repeats: int = 1) -> Config:
                    "with --config FILE set it in the config's experiments "
                    "(docs/experiments.md)")
     if not config.experiments:
-        raise ValueError(f"{args.config or 'no --config'}: no experiments to run (give a config "
+        raise ValueError(f"{config_names(args.config)}: no experiments to run (give a config "
                          "with experiments:, or --motion and --dataset)")
     return config
 

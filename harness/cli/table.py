@@ -8,13 +8,14 @@ from pathlib import Path
 from roadtrack.harness.cli import options
 
 DEFAULT_TABLES = "results/tables"
+DEFAULT_CONFIG = "configs/paper.yaml"
 
 
 def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("table", help="run what the paper's Table N needs (resuming) and write "
                        "results/tables/tableN.{md,csv,tex}; prints the Markdown")
     p.add_argument("number", type=int, choices=[1, 2, 3, 4])
-    p.add_argument("--config", default="configs/paper.yaml", help="default configs/paper.yaml")
+    options.add_config(p, default=DEFAULT_CONFIG)
     p.add_argument("--data-root", help="default: $ROADTRACK_DATA, else the config's data_root")
     options.add_cache(p, no_cache=False)
     p.add_argument("--tables-dir", default=DEFAULT_TABLES, help=f"default {DEFAULT_TABLES}")
@@ -25,11 +26,12 @@ def add(sub: argparse._SubParsersAction) -> None:
 def cmd_table(args: argparse.Namespace) -> int:
     from roadtrack.harness.cli.run import execute
     from roadtrack.harness.report.tables import write_table
-    from roadtrack.harness.runs.config import load_config
+    from roadtrack.harness.runs.config import config_names, load_config
 
-    config = load_config(args.config)
+    paths = args.config or [DEFAULT_CONFIG]
+    config = load_config(paths)
     if args.number not in config.tables:
-        raise ValueError(f"{args.config}: no table {args.number} under tables:")
+        raise ValueError(f"{config_names(paths)}: no table {args.number} under tables:")
     run = execute(args, config, config.tables[args.number])
     (table,) = [t for t in run.tables if t.number == args.number]
     write_table(table, Path(args.tables_dir))

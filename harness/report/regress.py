@@ -67,7 +67,7 @@ def speed_ratios(metrics: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-def make_baseline(metrics: pd.DataFrame, config: str, fingerprint: dict[str, Any]
+def make_baseline(metrics: pd.DataFrame, config: str | list[str], fingerprint: dict[str, Any]
                   ) -> dict[str, Any]:
     return {"config": config, "fingerprint": fingerprint,
             "tolerance": {"accuracy": ACCURACY_TOLERANCE, "speed_floor": SPEED_FLOOR},

@@ -12,11 +12,17 @@ datasets:
 ```
 Unknown keys and wrong types are errors naming the file and the key, never ignored. What is
 not set falls back to the built-in thresholds below, then to `TrackerConfig`'s defaults.
+
+Several files (`--config main.yaml --config fragment.yaml`) merge in order, later files
+winning key by key (`merge_configs`): a *fragment* such as `motion: {simcai: {tau: 7}}`
+changes what it names and nothing else. Each file is checked on its own, its errors naming
+it and its line; a fragment's tables may name experiments of the files before it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,7 +85,8 @@ class Config:
     motion: dict[str, dict[str, Any]] = field(default_factory=dict)
     experiments: dict[str, Experiment] = field(default_factory=dict)
     tables: dict[int, tuple[str, ...]] = field(default_factory=dict)
-    path: str | None = None  # the file it came from
+    path: str | None = None  # the (first) file it came from: names the run folder
+    paths: tuple[str, ...] = ()  # every file merged into it, in order
 
     def options(self, dataset: str) -> DatasetOptions:
         return self.datasets.get(dataset.lower(), DatasetOptions())
@@ -129,11 +136,31 @@ def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
 TOP_KEYS = {"data_root", "cache_dir", "datasets", "tracker", "motion", "experiments", "tables"}
 
 
-def load_config(path: str | Path | None) -> Config:
-    """Read and validate a config file; None gives the defaults. Errors name the key's line."""
-    if path is None:
-        return Config()
-    path = Path(path)
+ConfigPaths = str | Path | Sequence[str | Path] | None
+
+
+def load_config(paths: ConfigPaths) -> Config:
+    """Read and validate a config file, or several merged in order (later files win key by
+    key, `merge_configs`); None or an empty list gives the defaults. Errors name the file
+    and the key's line."""
+    if paths is None or isinstance(paths, (str, Path)):
+        paths = [] if paths is None else [paths]
+    config = Config()
+    for path in paths:
+        config = merge_configs([config, _load_file(Path(path), config)])
+    return config
+
+
+def config_names(paths: ConfigPaths) -> str:
+    """How messages name the config files given: `a.yaml + b.yaml`."""
+    if paths is None or isinstance(paths, (str, Path)):
+        return str(paths) if paths is not None else "no --config"
+    return " + ".join(map(str, paths)) or "no --config"
+
+
+def _load_file(path: Path, before: Config) -> Config:
+    """One file, checked on its own; `before` (the files merged ahead of it) only lends its
+    experiments to this file's tables and its datasets' `detections` to its experiments."""
     if not path.is_file():
         raise DataError(path, "config file not found")
     text = path.read_text(encoding="utf-8")
@@ -148,12 +175,56 @@ def load_config(path: str | Path | None) -> Config:
         where = None if line is None else line + 1
         raise DataError(path, f"not valid YAML: {exc}", where) from None
     try:
-        return _parse(path, data)
+        return _parse(path, data, before)
     except ConfigError as exc:
         raise DataError(path, exc.reason, line_of(key_lines(text), exc.key)) from None
 
 
-def _parse(path: Path, data: Any) -> Config:
+def _merged_options(a: DatasetOptions, b: DatasetOptions) -> DatasetOptions:
+    return DatasetOptions(
+        b.fps if b.fps is not None else a.fps,
+        b.detections if b.detections is not None else a.detections,
+        b.min_score if b.min_score is not None else a.min_score,
+        {**a.tracker, **b.tracker},
+    )
+
+
+def merge_configs(configs: Sequence[Config]) -> Config:
+    """Configs merged in order, later ones winning: `data_root`, `cache_dir` and each
+    dataset's `fps`, `detections`, `min_score` where set; `tracker`, each dataset's `tracker`
+    and each motion model's parameters key by key; an experiment of the same name replaced
+    whole; tables by number. `path` stays the first's (it names the run folder), `paths`
+    lists them all. Every table must still name experiments that exist."""
+    if not configs:
+        return Config()
+    out = configs[0]
+    for c in configs[1:]:
+        datasets = dict(out.datasets)
+        for name, options in c.datasets.items():
+            datasets[name] = _merged_options(datasets.get(name, DatasetOptions()), options)
+        motion = {m: dict(p) for m, p in out.motion.items()}
+        for model, params in c.motion.items():
+            motion[model] = {**motion.get(model, {}), **params}
+        out = Config(
+            data_root=c.data_root if c.data_root is not None else out.data_root,
+            cache_dir=c.cache_dir if c.cache_dir is not None else out.cache_dir,
+            datasets=datasets, tracker={**out.tracker, **c.tracker}, motion=motion,
+            experiments={**out.experiments, **c.experiments},
+            tables={**out.tables, **c.tables},
+            path=out.path if out.path is not None else c.path,
+            paths=(*out.paths, *c.paths),
+        )
+    for number, names in out.tables.items():
+        missing = [n for n in names if n not in out.experiments]
+        if missing:
+            raise ConfigError(config_names(out.paths), f"tables.{number}.experiments: no "
+                              f"experiment {missing[0]!r} in the merged config; defined: "
+                              f"{', '.join(out.experiments) or 'none'}",
+                              f"tables.{number}.experiments")
+    return out
+
+
+def _parse(path: Path, data: Any, before: Config) -> Config:
     expect(path, "top level", data, (dict,), "a mapping")
     no_unknown(path, "", set(data), TOP_KEYS)
     root = data.get("data_root")
@@ -185,7 +256,9 @@ def _parse(path: Path, data: Any) -> Config:
         motion[str(model).lower()] = dict(params)
     if root is not None and not Path(root).is_absolute():
         root = str((path.parent / root).resolve())  # relative to the config file
+    merged_datasets = merge_configs([before, Config(datasets=datasets)]).datasets
     experiments = parse_experiments(path, data.get("experiments"),
-                                    {k: v.detections for k, v in datasets.items()})
-    tables = parse_tables(path, data.get("tables"), experiments)
-    return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path))
+                                    {k: v.detections for k, v in merged_datasets.items()})
+    tables = parse_tables(path, data.get("tables"), {**before.experiments, **experiments})
+    return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path),
+                  (str(path),))

@@ -2,6 +2,8 @@
 
 `results/runs/<id>/` (docs/experiments.md): the id hashes the resolved config and the code,
 so the same config on the same code resumes where it stopped, and nothing else mixes in.
+Config fragments merged into a config (`--config A --config B`) are resolved into the
+variants' parameters like everything else, so they hash too.
 Each unit also carries the fingerprint of its sequence's data (`input_fingerprint`), checked
 against its record: data changed in place reruns the units that read it.
 Several seeds plan one unit per (variant, seed, sequence), the seed in their keys and paths
@@ -186,8 +188,11 @@ def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
             "detections": {u.sequence: u.detections for u in own},
             "min_score": own[0].min_score if own else None,
         }
-    return {"config": config.path, "data_root": str(root), "experiments": experiments,
-            "tables": {n: list(e) for n, e in config.tables.items()}}
+    # Several files merged (config fragments): every one, in order. Their merged content is
+    # in the experiments' variants, so different fragments hash to different run folders.
+    merged = {"configs": list(config.paths)} if len(config.paths) > 1 else {}
+    return {"config": config.path, **merged, "data_root": str(root),
+            "experiments": experiments, "tables": {n: list(e) for n, e in config.tables.items()}}
 
 
 def run_folder(config: Config, spec: dict[str, Any], out_root: Path) -> Path:
