@@ -744,3 +744,50 @@ def test_property_simcai_finite_for_any_finite_input(rows, collapse, which):
     out, carry = MODELS[which].predict(s)
     out2, _ = MODELS[which].predict(s, carry)
     assert out.shape == (len(s), 2) and np.isfinite(out).all() and np.isfinite(out2).all()
+
+
+# --- departures from the spec (issue 13), each off by default --------------------------------
+
+
+def _closing_pair(v_b: tuple[float, float]):
+    """Agent 1 at the origin moving +x, agent 2 ahead at 30 px moving with v_b; eager intent."""
+    eager = {"unknown": {"tau": 1, "phi": 60, "d_soc": 3.0, "d_pub": 5.0, "rho": 0.1}}
+    table = resolve_type_params(eager)
+    ids = np.array([1, 2])
+    p = np.array([[0.0, 0.0], [30.0, 0.0]])
+    v = np.array([[2.0, 0.0], list(v_b)])
+    return ids, p, v, table.per_agent(np.zeros(2, np.int64), np.full(2, 20.0))
+
+
+def test_converging_only_pairs_agents_closing_in_and_not_those_moving_apart() -> None:
+    ids, p, v, params = _closing_pair((-2.0, 0.0))  # head on
+    assert (interaction_step(ids, p, v, params, converging_only=True).partner >= 0).all()
+    ids, p, v, params = _closing_pair((3.0, 0.0))  # the one ahead is faster: moving apart
+    assert (interaction_step(ids, p, v, params).partner >= 0).all()  # the spec pairs them
+    assert (interaction_step(ids, p, v, params, converging_only=True).partner < 0).all()
+
+
+def test_steer_blends_own_velocity_and_the_full_turn() -> None:
+    ids, p, v, params = _closing_pair((0.0, 2.0))
+    full = interaction_step(ids, p, v, params).pref_velocities
+    assert np.array_equal(interaction_step(ids, p, v, params, steer=0.0).pref_velocities, v)
+    half = interaction_step(ids, p, v, params, steer=0.5).pref_velocities
+    np.testing.assert_allclose(half, 0.5 * v + 0.5 * full, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("model", ["rvo", "simcai", "socialforce"])
+def test_vertical_scale_is_the_model_in_stretched_image_space(model: str) -> None:
+    """Predicting with vertical_scale s == predicting on y * s, then dividing y by s."""
+    rng = np.random.default_rng(3)
+    n = 25
+    ids = np.arange(n)
+    p, v = rng.uniform(0, 200, (n, 2)), rng.normal(0, 2, (n, 2))
+    sizes = np.column_stack([rng.uniform(10, 30, n), rng.uniform(30, 60, n)])
+    types = np.zeros(n, np.int64)
+    got, _ = get_motion_model(model, vertical_scale=4.0).predict(
+        MotionState(ids, p, v, sizes, types))
+    k = np.array([1.0, 4.0])
+    want, _ = get_motion_model(model).predict(MotionState(ids, p * k, v * k, sizes, types))
+    np.testing.assert_allclose(got, want / k, rtol=1e-12, atol=1e-12)
+    plain, _ = get_motion_model(model).predict(MotionState(ids, p, v, sizes, types))
+    assert not np.allclose(got, plain)  # the stretch changed who counts as near

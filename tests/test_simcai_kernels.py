@@ -24,8 +24,9 @@ def _scene(rng, n):
     return ids, p, v
 
 
-@pytest.mark.parametrize("cap", [10, None, 3])
-def test_interaction_kernel_equals_numpy_over_frames(cap) -> None:
+@pytest.mark.parametrize("cap, steer, converging", [(10, 1.0, False), (None, 1.0, False),
+                                                    (3, 1.0, False), (10, 0.4, True)])
+def test_interaction_kernel_equals_numpy_over_frames(cap, steer, converging) -> None:
     rng = np.random.default_rng(0)
     table = resolve_type_params(EAGER)
     interacting = merged = 0
@@ -35,8 +36,9 @@ def test_interaction_kernel_equals_numpy_over_frames(cap) -> None:
         params = table.per_agent(rng.choice([0, 1, 5], n), rng.uniform(20, 80, n))
         ref_carry = fast_carry = None
         for _ in range(5):
-            ref = interaction_step(ids, p, v, params, 1.0, ref_carry, cap)
-            fast = interaction_step_fast(ids, p, v, params, 1.0, fast_carry, cap)
+            ref = interaction_step(ids, p, v, params, 1.0, ref_carry, cap, steer, converging)
+            fast = interaction_step_fast(ids, p, v, params, 1.0, fast_carry, cap, steer,
+                                         converging)
             for name in ("partner", "merged", "pref_velocities", "meeting_time"):
                 assert np.array_equal(getattr(ref, name), getattr(fast, name)), name
             for name in ("intent_pairs", "intent_frames", "merged_pairs"):
@@ -53,11 +55,13 @@ def _rows(pairs: np.ndarray, values: np.ndarray | None = None) -> list[tuple]:
     return sorted(tuple(r) + e for r, e in zip(pairs.tolist(), extra, strict=True))
 
 
-@pytest.mark.parametrize("eager", [False, True])
-def test_fused_simcai_frame_equals_reference_model(eager: bool) -> None:
+@pytest.mark.parametrize("eager, departures", [
+    (False, {}), (True, {}),
+    (True, {"steer": 0.3, "converging_only": True, "vertical_scale": 3.0})])
+def test_fused_simcai_frame_equals_reference_model(eager: bool, departures: dict) -> None:
     """`SimCAI` with its fused kernel (<= 160 tracks) == the numpy reference model."""
     rng = np.random.default_rng(1)
-    params = {"type_params": EAGER} if eager else {}
+    params = {**({"type_params": EAGER} if eager else {}), **departures}
     for scene in range(40):
         n = int(rng.integers(0, 40)) if scene % 3 else int(rng.integers(40, 170))
         fast = get_motion_model("simcai", **params)

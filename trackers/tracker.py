@@ -48,6 +48,7 @@ from .motion.params import (
     Check,
     Choice,
     Range,
+    Search,
     check_params,
     declared_types,
 )
@@ -61,9 +62,10 @@ Cost = np.ndarray | SparseCost
 MAX_COST = 2.0  # the largest cost a gated pair can have: cosine distance 2 (or 1 - IoU = 1)
 
 
-def _param(default: Any, check: Check) -> Any:
-    """A field with its allowed values beside it (read by `TrackerConfig.__post_init__`)."""
-    return field(default=default, metadata={"check": check})
+def _param(default: Any, check: Check, search: Search | None = None) -> Any:
+    """A field with its allowed values beside it (read by `TrackerConfig.__post_init__`) and,
+    for the ones `harness tune` may search, its search range (`tracker_search`)."""
+    return field(default=default, metadata={"check": check, "search": search})
 
 
 @dataclass(frozen=True)
@@ -75,26 +77,26 @@ class TrackerConfig:
     are (a float max_age or a NaN max_cost would silently change every result).
     """
 
-    n_init: int = _param(3, AT_LEAST_ONE)  # consecutive matched frames before a track is
-    #   confirmed (output)
-    max_age: int = _param(120, NON_NEGATIVE)  # frames a confirmed track may go unmatched
-    #   before it is deleted
-    gate: float = _param(3.0, POSITIVE)  # gating radius around the predicted centre, in
-    #   predicted box heights
-    max_cost: float = _param(0.7, Range(0.0, MAX_COST))  # reject matches above this cost
-    #   (with lambda1 = 0: IoU < 0.3); MAX_COST accepts every gated pair
+    n_init: int = _param(3, AT_LEAST_ONE, Search(1, 5, integer=True))  # consecutive matched
+    #   frames before a track is confirmed (output)
+    max_age: int = _param(120, NON_NEGATIVE, Search(5, 300, log=True, integer=True))  # frames
+    #   a confirmed track may go unmatched before it is deleted
+    gate: float = _param(3.0, POSITIVE, Search(0.5, 6.0))  # gating radius around the
+    #   predicted centre, in predicted box heights
+    max_cost: float = _param(0.7, Range(0.0, MAX_COST), Search(0.3, 1.0))  # reject matches
+    #   above this cost (with lambda1 = 0: IoU < 0.3); MAX_COST accepts every gated pair
     lambda_appearance: float = _param(0.0, UNIT)  # lambda1; used only when features are given
     min_score: float = _param(-np.inf, Range(allow_inf=True))  # detections below are ignored
     #   entirely (-inf: none is)
     high_score: float | None = _param(None, ANY_FINITE)  # if set: only detections >= it start
     #   tracks and match first; the rest (>= min_score) match in a second round
-    low_max_cost: float = _param(0.4, UNIT)  # cost threshold of that second round (IoU only:
-    #   1 - IoU is in [0, 1])
+    low_max_cost: float = _param(0.4, UNIT, Search(0.2, 0.9))  # cost threshold of that second
+    #   round (IoU only: 1 - IoU is in [0, 1])
     birth_score: float | None = _param(None, ANY_FINITE)  # detections must score >= it to
     #   start a track
-    iou_buffer: float = _param(0.0, NON_NEGATIVE)  # first round: boxes grown by this fraction
-    #   of their size on every side before IoU (C-BIoU's buffered IoU: irregular motion still
-    #   overlaps)
+    iou_buffer: float = _param(0.0, NON_NEGATIVE, Search(0.0, 0.5))  # first round: boxes
+    #   grown by this fraction of their size on every side before IoU (C-BIoU's buffered IoU:
+    #   irregular motion still overlaps)
     fuse_score: bool = _param(False, None)  # first round: cost = 1 - IoU * score (ByteTrack's
     #   MOT17 option)
     confirmed_first: bool = _param(False, None)  # ByteTrack's order: confirmed tracks take the
@@ -106,9 +108,9 @@ class TrackerConfig:
     #   matched box; "filter": the Kalman estimate
     use_numba: bool = _param(True, None)  # numba kernels for the filter and the cost; False:
     #   numpy reference
-    motion_max_misses: int | None = _param(5, NON_NEGATIVE)  # tracks unmatched for longer
-    #   coast on the filter's velocity instead of joining the motion model's joint prediction
-    #   (None: all join)
+    motion_max_misses: int | None = _param(5, NON_NEGATIVE, Search(0, 60, integer=True))
+    #   tracks unmatched for longer coast on the filter's velocity instead of joining the
+    #   motion model's joint prediction (None: all join)
     association: str = _param("auto", Choice(ASSOCIATIONS))  # "dense" matrix, "sparse" gated
     #   pairs, or "auto": dense up to DENSE_MAX_PAIRS tracks x detections (the same matches
     #   either way)
@@ -117,6 +119,12 @@ class TrackerConfig:
         checks = {f.name: f.metadata.get("check") for f in fields(self)}
         check_params("", declared_types(TrackerConfig), checks,
                      {name: getattr(self, name) for name in checks})
+
+
+def tracker_search() -> dict[str, Search]:
+    """The tracker parameters `harness tune` may search, with their ranges."""
+    return {f.name: f.metadata["search"] for f in fields(TrackerConfig)
+            if f.metadata.get("search") is not None}
 
 
 def gated_cost_numpy(predicted: np.ndarray, centres: np.ndarray, heights: np.ndarray,

@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .params import Check, check_params, declared_types
+from .params import Check, Search, check_params, declared_types
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,32 @@ class MotionState:
         return MotionState(np.zeros(0, np.int64), z2, z2, z2, np.zeros(0, np.int64))
 
 
+def stretched(state: MotionState, vertical_scale: float) -> MotionState:
+    """The state with image y (positions and velocities) multiplied by `vertical_scale`.
+
+    A depth cue for cameras that look along the road (shared/docs/simcai.md, "Coordinates"):
+    there a vertical image offset between two agents is mostly a difference in depth, many
+    times larger on the ground than the same horizontal offset, so neighbours stacked in the
+    image (occluding, not colliding) should count as far apart. Models that take
+    `vertical_scale` measure distances in this stretched space and divide the y of the
+    velocities they predict by it again (`unstretched`); 1 is plain image space, and the
+    right value for a top view. Sizes (radii, box heights as units) are not stretched.
+    """
+    if vertical_scale == 1.0:
+        return state
+    k = np.array([1.0, vertical_scale])
+    return MotionState(state.ids, np.asarray(state.positions, np.float64) * k,
+                       np.asarray(state.velocities, np.float64) * k, state.sizes, state.types,
+                       state.dt)
+
+
+def unstretched(velocities: np.ndarray, vertical_scale: float) -> np.ndarray:
+    """Velocities predicted in the stretched space back in image space (`stretched`)."""
+    if vertical_scale == 1.0:
+        return velocities
+    return np.asarray(velocities, np.float64) / np.array([1.0, vertical_scale])
+
+
 MOTION_MODELS: dict[str, type[MotionModel]] = {}
 
 
@@ -55,6 +81,9 @@ class MotionModel(ABC):
     # Constructor parameter -> its allowed values (a Range, a Choice or a check function);
     # the types come from the constructor's annotations. See `check_params`.
     checks: ClassVar[Mapping[str, Check]] = {}
+    # Constructor parameter -> where `harness tune` searches it (scalars only; the rest keep
+    # their values). Empty: nothing to tune.
+    search: ClassVar[Mapping[str, Search]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -45,7 +45,7 @@ def _sign(x):
 
 @njit(cache=True, nogil=True)
 def _step_kernel(ids, p, v, d_soc, tau, cos_phi, sin_phi, rho, dt, ci, ck, dist, before,  # noqa: PLR0913
-                 in_merge, partner, frames, able_out):
+                 in_merge, partner, frames, able_out, converging):
     """Intent, ability and greedy partner choice; fills partner (merged pairs preset), frames
     (per candidate) and able_out (per candidate, for inspection)."""
     n = ids.shape[0]
@@ -96,6 +96,8 @@ def _step_kernel(ids, p, v, d_soc, tau, cos_phi, sin_phi, rho, dt, ci, ck, dist,
                       and _sign(c2) == _sign(e2x * e1y - e2y * e1x)
                       and abs(c1) >= r and abs(c2) >= r)
             ok = omega1 or omega2
+            if ok and converging:  # only a pair closing in: (p_k - p_i) . (v_k - v_i) < 0
+                ok = dx * (v[k, 0] - v[i, 0]) + dy * (v[k, 1] - v[i, 1]) < 0
         able_out[j] = ok
         if ok:
             n_able += 1
@@ -161,7 +163,7 @@ def _all_pairs(ids, p, d_pub, max_candidates):
 
 @njit(cache=True, nogil=True)
 def _frame_kernel(ids, p, v, d_pub, d_soc, tau, cos_phi, sin_phi, rho, dt, max_candidates,  # noqa: PLR0913
-                  ci, ck, dist, brute, old_pairs, old_frames, old_merged):
+                  ci, ck, dist, brute, old_pairs, old_frames, old_merged, steer, converging):
     n = ids.shape[0]
     if brute:
         ci, ck, dist = _all_pairs(ids, p, d_pub, max_candidates)
@@ -216,7 +218,7 @@ def _frame_kernel(ids, p, v, d_pub, d_soc, tau, cos_phi, sin_phi, rho, dt, max_c
     frames = np.empty(m)
     able = np.empty(m, np.bool_)
     _step_kernel(ids, p, v, d_soc, tau, cos_phi, sin_phi, rho, dt, ci, ck, dist, before,
-                 in_merge, partner, frames, able)
+                 in_merge, partner, frames, able, converging)
 
     # new carry: pairs within d_soc now
     keep = 0
@@ -256,6 +258,9 @@ def _frame_kernel(ids, p, v, d_pub, d_soc, tau, cos_phi, sin_phi, rho, dt, max_c
             ux = tx / norm if norm > 0 else 0.0
             uy = ty / norm if norm > 0 else 0.0
             pref[a, 0], pref[a, 1] = speed * ux, speed * uy
+            if steer != 1.0:  # part of the way: (1 - steer) v + steer |v| unit(p_k - p_i)
+                pref[a, 0] = (1.0 - steer) * v[a, 0] + steer * pref[a, 0]
+                pref[a, 1] = (1.0 - steer) * v[a, 1] + steer * pref[a, 1]
         rel = _hyp(v[a, 0] - v[b, 0], v[a, 1] - v[b, 1])
         meeting[a] = 0.0 if norm == 0 else (norm / rel if rel > 0 else np.inf)
     return partner, merged, pref, meeting, pairs, kept, merged_ids[:t]
@@ -267,7 +272,8 @@ _NO_PAIRS = np.zeros(0, np.int64)
 def interaction_step_fast(ids: np.ndarray, positions: np.ndarray, velocities: np.ndarray,
                           params: AgentParams, dt: float = 1.0,
                           carry: InteractionCarry | None = None,
-                          max_candidates: int | None = None) -> Interactions:
+                          max_candidates: int | None = None, steer: float = 1.0,
+                          converging_only: bool = False) -> Interactions:
     """Same inputs, outputs and errors as `interactions.interaction_step`."""
     ids, p, v = checked_frame(ids, positions, velocities)
     n = len(ids)
@@ -283,7 +289,8 @@ def interaction_step_fast(ids: np.ndarray, positions: np.ndarray, velocities: np
     partner, merged, pref, meeting, pairs, frames, merged_ids = _frame_kernel(
         ids, p, v, params.d_pub, params.d_soc, params.tau, cos_phi, sin_phi, params.rho,
         float(dt), cap, ci, ck, dist, brute and n >= 2, carry.intent_pairs.reshape(-1, 2),
-        carry.intent_frames, carry.merged_pairs.reshape(-1, 2))
+        carry.intent_frames, carry.merged_pairs.reshape(-1, 2), float(steer),
+        bool(converging_only))
     return Interactions(partner, merged, pref, meeting,
                         InteractionCarry(pairs, frames, merged_ids))
 
@@ -299,7 +306,7 @@ def _median(values):
 def simcai_frame(ids, p, v, widths, heights, types, t_radius, t_speed, t_d_pub, t_d_soc,  # noqa: PLR0913
                  t_tau, t_cos, t_sin, t_rho, max_speed_floor, neighbor_dist, neighbor_dist_px,
                  max_neighbors, time_horizon, eps, dt, max_candidates, old_pairs, old_frames,
-                 old_merged):
+                 old_merged, steer, converging):
     """One whole `simcai` prediction (paper default: interacting agents take v_pref), for
     scenes small enough for all-pairs neighbours (<= BRUTE_FORCE_MAX agents): the same steps
     and arithmetic as `SimCAI.predict` with `interaction_step` and `orca_velocities`."""
@@ -321,7 +328,8 @@ def simcai_frame(ids, p, v, widths, heights, types, t_radius, t_speed, t_d_pub, 
     empty_i = np.zeros(0, np.int64)
     partner, merged, pref, _meeting, pairs, frames, merged_ids = _frame_kernel(
         ids, p, v, d_pub, d_soc, tau, cos_phi, sin_phi, rho, dt, max_candidates, empty_i,
-        empty_i, np.zeros(0), n >= 2 and max_candidates != 0, old_pairs, old_frames, old_merged)
+        empty_i, np.zeros(0), n >= 2 and max_candidates != 0, old_pairs, old_frames, old_merged,
+        steer, converging)
 
     # the ORCA scene: unmerged tracks, then one agent per merged pair (a < b)
     n_single = 0

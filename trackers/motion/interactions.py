@@ -447,13 +447,17 @@ def checked_frame(ids: np.ndarray, positions: np.ndarray, velocities: np.ndarray
 
 def interaction_step(ids: np.ndarray, positions: np.ndarray, velocities: np.ndarray,
                      params: AgentParams, dt: float = 1.0, carry: InteractionCarry | None = None,
-                     max_candidates: int | None = None) -> Interactions:
+                     max_candidates: int | None = None, steer: float = 1.0,
+                     converging_only: bool = False) -> Interactions:
     """Intent, ability, partner choice, merge and turned preferred velocities for one frame.
 
     ids (n,) unique track ids; positions (n, 2) px; velocities (n, 2) px/frame (both v and
     v_pref); params per agent in px (`TypeTable.per_agent(types, heights)`); dt frames per step;
     carry from the previous frame (None: the first frame); max_candidates per agent (None: all
-    within d_pub). Finite inputs only (ValueError otherwise).
+    within d_pub); steer: how far a pair turns toward each other, (1 - steer) v + steer |v|
+    unit(p_k - p_i) (1: the spec's full turn); converging_only: i can interact with k only
+    while the pair closes in, (p_k - p_i) . (v_k - v_i) < 0 (False: the spec). Finite inputs
+    only (ValueError otherwise).
     """
     ids, p, v = checked_frame(ids, positions, velocities)
     n = len(ids)
@@ -487,6 +491,8 @@ def interaction_step(ids: np.ndarray, positions: np.ndarray, velocities: np.ndar
     able = (intent & has_axis[ci] & ~blocked & ~in_merge[ci] & ~in_merge[ck])
     able &= omega1(e1[ci], e2[ci], d, params.rho[ck]) | omega2(e1[ci], e2[ci], d,
                                                                 params.rho[ck])
+    if converging_only:
+        able &= dot(d, v[ck] - v[ci]) < 0
 
     # partner choice: directed score, undirected pair keeps its best key, greedy matching
     w, k = ci[able], ck[able]
@@ -514,6 +520,8 @@ def interaction_step(ids: np.ndarray, positions: np.ndarray, velocities: np.ndar
     idx = np.nonzero(both)[0]
     speed = np.hypot(v[idx, 0], v[idx, 1])
     pref[idx] = speed[:, None] * unit(p[partner[idx]] - p[idx])
+    if steer != 1.0:
+        pref[idx] = (1.0 - steer) * v[idx] + steer * pref[idx]
     mean = 0.5 * (v[idx] + v[partner[idx]])
     pref[idx[merged[idx]]] = mean[merged[idx]]
     meeting = np.full(n, np.inf)

@@ -71,6 +71,24 @@ class Choice:
     names: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class Search:
+    """Where `harness tune` looks for a parameter: [low, high], log-uniform if `log`, whole
+    numbers if `integer`. Declared beside the parameter's check (a model's `search`, a tracker
+    field's metadata); tests/test_tune_search.py checks each lies inside its check's range."""
+
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError(f"Search: need finite low < high, got [{self.low}, {self.high}]")
+        if self.log and self.low <= 0:
+            raise ValueError(f"Search: a log range needs low > 0, got {self.low}")
+
+
 POSITIVE = Range(0.0, low_open=True)
 AT_LEAST_ONE = Range(1.0)  # counts that cannot be zero
 NON_NEGATIVE = Range(0.0)

@@ -18,9 +18,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..agents import per_type_table
-from .base import MotionModel, MotionState
+from .base import MotionModel, MotionState, stretched, unstretched
 from .orca import orca_velocities
-from .params import NON_NEGATIVE, POSITIVE, Check, type_table
+from .params import NON_NEGATIVE, POSITIVE, Check, Search, type_table
 
 
 def median(values: np.ndarray) -> float:
@@ -53,6 +53,10 @@ class RVO(MotionModel):
         stationary track, so a neighbour can still push it aside.
     type_params: per agent type overrides of radius_factor and max_speed_factor, e.g.
         {"bus_truck": {"radius_factor": 0.8}} (type names of trackers/agents.py).
+    vertical_scale: image y offsets count this many times in every distance (default 1: plain
+        image space, right for a top view). A depth cue for a camera looking along the road,
+        where agents stacked in the image are at different depths, not colliding
+        (`base.stretched`; measured in docs/prediction.md).
     """
 
     name = "rvo"
@@ -60,14 +64,19 @@ class RVO(MotionModel):
         "radius_factor": NON_NEGATIVE, "neighbor_dist": NON_NEGATIVE,
         "neighbor_dist_px": NON_NEGATIVE, "max_neighbors": NON_NEGATIVE,
         "time_horizon": POSITIVE, "max_speed_factor": NON_NEGATIVE,
-        "max_speed_floor": NON_NEGATIVE, "type_params": type_table,
+        "max_speed_floor": NON_NEGATIVE, "type_params": type_table, "vertical_scale": POSITIVE,
+    }
+    search: ClassVar[Mapping[str, Search]] = {
+        "radius_factor": Search(0.0, 1.0), "neighbor_dist": Search(0.5, 6.0),
+        "time_horizon": Search(1.0, 30.0, log=True), "max_speed_factor": Search(0.8, 1.5),
+        "max_speed_floor": Search(0.0, 0.05), "vertical_scale": Search(1.0, 10.0, log=True),
     }
 
     def __init__(self, radius_factor: float = 0.5, neighbor_dist: float = 3.0,
                  neighbor_dist_px: float | None = None, max_neighbors: int = 10,
                  time_horizon: float = 10.0, max_speed_factor: float = 1.2,
-                 max_speed_floor: float = 0.02, type_params: dict[str, dict] | None = None
-                 ) -> None:
+                 max_speed_floor: float = 0.02, type_params: dict[str, dict] | None = None,
+                 vertical_scale: float = 1.0) -> None:
         self.check_params(locals())
         self.radius_factor = float(radius_factor)
         self.neighbor_dist = float(neighbor_dist)
@@ -76,6 +85,7 @@ class RVO(MotionModel):
         self.time_horizon = float(time_horizon)
         self.max_speed_factor = float(max_speed_factor)
         self.max_speed_floor = float(max_speed_floor)
+        self.vertical_scale = float(vertical_scale)
         table = per_type_table({"radius_factor": self.radius_factor,
                                 "max_speed_factor": self.max_speed_factor}, type_params, "rvo")
         self.type_radius_factor = table["radius_factor"]
@@ -85,6 +95,7 @@ class RVO(MotionModel):
         n = len(state)
         if n == 0:
             return np.zeros((0, 2)), carry
+        state = stretched(state, self.vertical_scale)
         sizes = np.asarray(state.sizes, np.float64)
         heights = np.maximum(sizes[:, 1], 0.0)
         pref = np.asarray(state.velocities, np.float64)
@@ -100,4 +111,4 @@ class RVO(MotionModel):
         velocities = orca_velocities(state.positions, pref, pref, radii, max_speeds,
                                      neighbor_dist, self.max_neighbors, self.time_horizon,
                                      float(state.dt))
-        return velocities, carry
+        return unstretched(velocities, self.vertical_scale), carry

@@ -47,6 +47,19 @@ defaults, read from its signature):
                      None for all. Default: max_neighbors' default (10), the spec's "<= K
                      neighbour pairs"
 
+Departures from the spec, each off by default (measured with `harness bench --prediction`,
+docs/prediction.md):
+
+    steer            how far an interacting pair turns toward each other: v_pref,i =
+                     (1 - steer) v_i + steer |v_i| unit(p_k - p_i); 1 (default) is the spec's
+                     full turn, 0 keeps the agent's own velocity (and still no ORCA)
+    converging_only  i can interact with k only while the pair closes in,
+                     (p_k - p_i) . (v_k - v_i) < 0 (road users passing each other or driving
+                     in convoy do not turn toward each other); False (default): the spec
+    vertical_scale   image y offsets count this many times in every distance (ORCA's and the
+                     interaction thresholds'): the rvo model's depth cue (`base.stretched`);
+                     1 (default): image space
+
 The carry is an `interactions.InteractionCarry` (intent counters and merged pairs by track id).
 """
 
@@ -58,7 +71,7 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .base import MotionModel, MotionState
+from .base import MotionModel, MotionState, stretched, unstretched
 from .interaction_kernel import interaction_step_fast, simcai_frame
 from .interactions import (
     RVO_DEFAULTS,
@@ -70,7 +83,7 @@ from .interactions import (
     resolve_type_params,
 )
 from .orca import orca_velocities
-from .params import NON_NEGATIVE, POSITIVE, Check, Range, type_table
+from .params import NON_NEGATIVE, POSITIVE, Check, Range, Search, type_table
 from .rvo import median
 
 # Up to this many tracks one numba call does the whole frame with all-pairs neighbour search
@@ -89,7 +102,16 @@ class SimCAI(MotionModel):
         "max_speed_factor": NON_NEGATIVE, "max_speed_floor": NON_NEGATIVE,
         "neighbor_dist": NON_NEGATIVE, "neighbor_dist_px": NON_NEGATIVE,
         "max_neighbors": NON_NEGATIVE, "time_horizon": POSITIVE, "eps": NON_NEGATIVE,
-        "max_candidates": NON_NEGATIVE,
+        "max_candidates": NON_NEGATIVE, "steer": Range(0.0, 1.0), "vertical_scale": POSITIVE,
+    }
+    # every type's value at once (type_params keeps its per-type overrides)
+    search: ClassVar[Mapping[str, Search]] = {
+        "d_pub": Search(1.0, 6.0), "d_soc": Search(0.25, 3.0), "tau": Search(1.0, 60.0, log=True),
+        "phi": Search(1.0, 60.0), "rho": Search(0.05, 1.0, log=True),
+        "radius_factor": Search(0.0, 1.0), "max_speed_factor": Search(0.8, 1.5),
+        "max_speed_floor": Search(0.0, 0.05), "neighbor_dist": Search(0.5, 6.0),
+        "time_horizon": Search(1.0, 30.0, log=True), "eps": Search(0.0, 0.5),
+        "steer": Search(0.0, 1.0), "vertical_scale": Search(1.0, 10.0, log=True),
     }
 
     def __init__(self, type_params: dict[str, dict] | None = None, d_pub: float | None = None,
@@ -104,7 +126,8 @@ class SimCAI(MotionModel):
                  time_horizon: float = RVO_DEFAULTS["time_horizon"],
                  eps: float = 0.25, orca_for_interacting: bool = False,
                  max_candidates: int | None = RVO_DEFAULTS["max_neighbors"],
-                 use_numba: bool = True) -> None:
+                 use_numba: bool = True, steer: float = 1.0, converging_only: bool = False,
+                 vertical_scale: float = 1.0) -> None:
         self.check_params(locals())
         every_type = {"radius_factor": radius_factor, "max_speed_factor": max_speed_factor}
         for key, value in (("d_pub", d_pub), ("d_soc", d_soc), ("tau", tau), ("phi", phi),
@@ -122,12 +145,22 @@ class SimCAI(MotionModel):
         self.eps = float(eps)
         self.orca_for_interacting = orca_for_interacting
         self.max_candidates = max_candidates
+        self.steer = float(steer)
+        self.converging_only = bool(converging_only)
+        self.vertical_scale = float(vertical_scale)
 
     def initial_carry(self) -> InteractionCarry:
         return InteractionCarry.empty()
 
     def predict(self, state: MotionState, carry: Any = None
                 ) -> tuple[np.ndarray, InteractionCarry]:
+        if self.vertical_scale != 1.0:
+            out, carry = self._predict(stretched(state, self.vertical_scale), carry)
+            return unstretched(out, self.vertical_scale), carry
+        return self._predict(state, carry)
+
+    def _predict(self, state: MotionState, carry: Any
+                 ) -> tuple[np.ndarray, InteractionCarry]:
         n = len(state)
         if n == 0:
             return np.zeros((0, 2)), InteractionCarry.empty()
@@ -142,7 +175,8 @@ class SimCAI(MotionModel):
             return self._predict_fused(state, p, v, widths, heights, types, dt, carry)
         params = self.table.per_agent(types, heights)
         step = interaction_step_fast if self.use_numba else interaction_step
-        inter = step(state.ids, p, v, params, dt, carry, self.max_candidates)
+        inter = step(state.ids, p, v, params, dt, carry, self.max_candidates, self.steer,
+                     self.converging_only)
 
         # ORCA agents as the rvo model makes them
         radii = self.table.radius_factor[types] * widths / 2
@@ -193,7 +227,7 @@ class SimCAI(MotionModel):
             self.max_neighbors, float(self.time_horizon), self.eps, dt,
             -1 if self.max_candidates is None else self.max_candidates,
             carry.intent_pairs.reshape(-1, 2), carry.intent_frames,
-            carry.merged_pairs.reshape(-1, 2))
+            carry.merged_pairs.reshape(-1, 2), self.steer, self.converging_only)
         return out, InteractionCarry(pairs, frames, merged)
 
     def _orca(self, pos, vel, pref, rad, vmax, neighbor_dist, dt) -> np.ndarray:

@@ -66,8 +66,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..agents import per_type_table
-from .base import MotionModel, MotionState
-from .params import NON_NEGATIVE, POSITIVE, UNIT, Check, Choice, Range, type_table
+from .base import MotionModel, MotionState, stretched, unstretched
+from .params import NON_NEGATIVE, POSITIVE, UNIT, Check, Choice, Range, Search, type_table
 
 POTENTIALS = ("elliptical", "circular")
 _MIN_HEIGHT = 1e-9  # px
@@ -127,7 +127,8 @@ class SocialForce(MotionModel):
     outside the field of view, in [0, 1]. potential: "elliptical" (the paper's) or "circular".
     radius_factor: circular only, radius = radius_factor * box width / 2. neighbor_dist: cut-off,
     h_i. max_speed_factor: |v'| <= max_speed_factor * |v_pref| + max_speed_floor * h_i, with
-    max_speed_floor in h_i/frame.
+    max_speed_floor in h_i/frame. vertical_scale: image y offsets count this many times in
+    every distance (1: image space; the rvo model's depth cue, `base.stretched`).
     """
 
     name = "socialforce"
@@ -136,7 +137,13 @@ class SocialForce(MotionModel):
         "relaxation_time": POSITIVE, "fov_half_angle_deg": Range(0.0, 180.0),
         "fov_weight": UNIT, "potential": Choice(POTENTIALS), "radius_factor": NON_NEGATIVE,
         "neighbor_dist": NON_NEGATIVE, "max_speed_factor": NON_NEGATIVE,
-        "max_speed_floor": NON_NEGATIVE, "type_params": type_table,
+        "max_speed_floor": NON_NEGATIVE, "type_params": type_table, "vertical_scale": POSITIVE,
+    }
+    search: ClassVar[Mapping[str, Search]] = {
+        "v0": Search(1e-5, 1e-2, log=True), "sigma": Search(0.05, 1.0, log=True),
+        "step_time": Search(0.0, 100.0), "fov_half_angle_deg": Search(30.0, 180.0),
+        "fov_weight": Search(0.0, 1.0), "neighbor_dist": Search(0.5, 6.0),
+        "max_speed_factor": Search(0.8, 2.0), "vertical_scale": Search(1.0, 10.0, log=True),
     }
 
     def __init__(self, v0: float = 1e-3, sigma: float = 0.2, step_time: float = 50.0,
@@ -144,8 +151,10 @@ class SocialForce(MotionModel):
                  fov_weight: float = 0.5, potential: str = "elliptical",
                  radius_factor: float = 1.0, neighbor_dist: float = 3.0,
                  max_speed_factor: float = 1.3, max_speed_floor: float = 0.01,
-                 type_params: dict[str, dict] | None = None) -> None:
+                 type_params: dict[str, dict] | None = None, vertical_scale: float = 1.0
+                 ) -> None:
         self.check_params(locals())
+        self.vertical_scale = float(vertical_scale)
         self.v0, self.sigma, self.step_time = float(v0), float(sigma), float(step_time)
         self.relaxation_time = float(relaxation_time)
         self.fov_half_angle_deg, self.fov_weight = float(fov_half_angle_deg), float(fov_weight)
@@ -244,4 +253,8 @@ class SocialForce(MotionModel):
 
     def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, Any]:
         """v_pref = the filter's velocities (no goal in tracking): constvel plus repulsion."""
-        return self.velocity_update(state, state.velocities), carry
+        if self.vertical_scale == 1.0:
+            return self.velocity_update(state, state.velocities), carry
+        scaled = stretched(state, self.vertical_scale)
+        return unstretched(self.velocity_update(scaled, scaled.velocities),
+                           self.vertical_scale), carry
