@@ -1,5 +1,6 @@
 """`harness bench`: the scorer against TrackEval, tracker speed per motion model (`--motion`),
-tracker cost against density (`--scaling`), or the detection stage (`--detections`/`--embedder`).
+tracker cost against density (`--scaling`), the detection stage (`--detections`/`--embedder`),
+or how well motion models predict gt motion, tracker-independent (`--prediction`).
 
 `--motion` and `--scaling` plan units and run them exactly as `harness run` does (same config,
 parameter precedence, cache, seed, warm-up and round-robin timing, one thread); a benchmark
@@ -27,9 +28,12 @@ ACCEPTS = {
                "workers", "scheduler", "no_progress", "out", "max_units"},
     "stage": {"detections", "embedder", "weights", "seed", "dataset", "split", "sequences",
               "preset", "batch_sizes", "repeats", "config", "data_root", "json"},
+    "prediction": {"motion", "motion_param", "dataset", "split", "sequences", "preset", "fps",
+                   "horizons", "history", "stride", "config", "data_root", "json", "plot"},
 }
 CHECKED = sorted(set().union(*ACCEPTS.values()) | {"seeds"})  # a benchmark times one seed
 DEFAULT_REPEATS = {"scorer": 5, "scaling": 3, "motion": 3, "stage": 3}
+PREDICTION_MOTIONS = ("constvel", "socialforce", "rvo", "simcai")
 
 
 def add(sub: argparse._SubParsersAction) -> None:
@@ -45,8 +49,18 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--agents", type=options.csv_list, help="with --scaling: agents a frame "
                    "(default 10,30,100,300,1000,3000)")
     p.add_argument("--frames", type=int, help="with --scaling: frames a scene (default 100)")
-    p.add_argument("--plot", metavar="PATH", help="with --scaling: where the plot goes "
-                   "(default: beside --json, else results/bench/scaling.png)")
+    p.add_argument("--prediction", action="store_true", help="closed-loop prediction error "
+                   "of motion models from gt state, all agents jointly, against horizon, with "
+                   "the ratio to constvel and where each model gains or loses (by type, "
+                   "density, interacting or free); needs --dataset with gt")
+    p.add_argument("--horizons", type=options.csv_list, help="with --prediction: frames "
+                   "ahead (default 1,5,10,30)")
+    p.add_argument("--history", type=int, help="with --prediction: true frames a model with "
+                   "memory sees before each origin (default 15)")
+    p.add_argument("--stride", type=int, help="with --prediction: frames between origins "
+                   "(default 10)")
+    p.add_argument("--plot", metavar="PATH", help="with --scaling or --prediction: where the "
+                   "plot goes (default: beside --json, else results/bench/<benchmark>.png)")
     p.add_argument("--batch-sizes", type=options.csv_list, help="with --detections: detector "
                    "batch sizes to time (default 1,4)")
     options.add_data(p)
@@ -60,8 +74,10 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 def mode_of(args: argparse.Namespace) -> str:
-    if args.scorer and args.scaling:
-        raise ValueError("--scorer and --scaling are two benchmarks: give one")
+    if sum(map(bool, (args.scorer, args.scaling, args.prediction))) > 1:
+        raise ValueError("--scorer, --scaling and --prediction are three benchmarks: give one")
+    if args.prediction:
+        return "prediction"
     if args.scorer:
         return "scorer"
     if args.scaling:
@@ -71,7 +87,8 @@ def mode_of(args: argparse.Namespace) -> str:
     if args.detections or args.embedder:
         return "stage"
     raise ValueError("say what to benchmark (one of): --scorer; --scaling; --motion M[,M...] "
-                     "--dataset D; --detections NAME and/or --embedder NAME --dataset D")
+                     "--dataset D; --detections NAME and/or --embedder NAME --dataset D; "
+                     "--prediction --dataset D")
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -88,7 +105,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     args.executor = args.executor or "serial"
     args.out = args.out or options.DEFAULT_RUNS
     result: dict[str, Any] = {"scorer": _scorer, "scaling": _scaling, "motion": _motion,
-                              "stage": _stage}[mode](args)
+                              "stage": _stage, "prediction": _prediction}[mode](args)
     result["fingerprint"] = fingerprint()
     if args.json:
         from roadtrack.harness.cli.run import write_json
@@ -155,6 +172,75 @@ def _scaling(args: argparse.Namespace) -> dict[str, Any]:
                  plot)
     print(f"plot: {plot}")
     return result
+
+
+def whole_numbers(flag: str, values: list[str] | None, default: tuple[int, ...],
+                  low: int = 1) -> list[int]:
+    """A comma list flag of whole numbers >= low (the default when not given)."""
+    if values is None:
+        return list(default)
+    try:
+        out = [int(v) for v in values]
+    except ValueError:
+        raise ValueError(f"{flag}: whole numbers, found {','.join(values)}") from None
+    if not out or min(out) < low:
+        raise ValueError(f"{flag}: whole numbers >= {low}, found {','.join(values)}")
+    return out
+
+
+def motion_factories(args: argparse.Namespace, config: Any, motions: list[str]
+                     ) -> dict[str, Any]:
+    """name -> a fresh model each call, with the config's `motion:` parameters, then
+    --motion-param's; every model is built once here, so a bad parameter fails first."""
+    from roadtrack.harness.cli.run import motion_params
+    from roadtrack.trackers.motion import get_motion_model
+
+    given = motion_params(motions, args.motion_param or {})
+    params = {m: {**config.motion_params(m), **given.get(m, {})} for m in motions}
+    for m in motions:
+        get_motion_model(m, **params[m])
+    return {m: (lambda m=m: get_motion_model(m, **params[m])) for m in motions}
+
+
+def _prediction(args: argparse.Namespace) -> dict[str, Any]:
+    import time
+    from pathlib import Path
+
+    from roadtrack.harness.bench.prediction import (
+        DEFAULT_HISTORY,
+        DEFAULT_HORIZONS,
+        DEFAULT_STRIDE,
+        format_prediction,
+        prediction_benchmark,
+        sequence_tracks,
+    )
+    from roadtrack.harness.cli.run import selected
+    from roadtrack.harness.report.plots import plot_prediction
+    from roadtrack.harness.runs.plan import input_fingerprint
+
+    horizons = whole_numbers("--horizons", args.horizons, DEFAULT_HORIZONS)
+    history = DEFAULT_HISTORY if args.history is None else args.history
+    stride = DEFAULT_STRIDE if args.stride is None else args.stride
+    if history < 0 or stride < 1:
+        raise ValueError("--history must be >= 0 and --stride >= 1")
+    ds, root, config, split, names = selected(args, "bench --prediction")
+    motions = [m.lower() for m in (args.motion or PREDICTION_MOTIONS)]
+    factories = motion_factories(args, config, motions)
+    seqs = [ds.load(root, n, split, fps=args.fps or config.fps(ds.name)) for n in names]
+    start = time.perf_counter()
+    rows = prediction_benchmark([sequence_tracks(s) for s in seqs], factories, horizons,
+                                history, stride)
+    seconds = time.perf_counter() - start
+    print(format_prediction(rows))
+    print(f"{len(seqs)} sequences, {len(factories)} models, {len(horizons)} horizons in "
+          f"{seconds:.1f} s")
+    plot = Path(args.plot) if args.plot else (
+        Path(args.json).with_suffix(".png") if args.json else Path("results/bench/prediction.png"))
+    plot_prediction(rows, plot)
+    print(f"plot: {plot}")
+    return {"results": rows, "dataset": ds.name, "split": split, "sequences": names,
+            "horizons": horizons, "history": history, "stride": stride, "seconds": seconds,
+            "inputs": {s.name: input_fingerprint(s) for s in seqs}}
 
 
 def _scorer(args: argparse.Namespace) -> dict[str, Any]:

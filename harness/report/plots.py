@@ -250,3 +250,49 @@ def _scaling_title(results: list[dict[str, Any]]) -> str:
         return title
     fitted = ", ".join(f"{m} {e:.2f}" for m, e in exponents.items())
     return f"{title}\nfitted exponent: {fitted}"
+
+
+# --- motion prediction error against horizon --------------------------------------------------
+
+
+def plot_prediction(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Write the error against horizon of `bench --prediction` rows (one line per model)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return save_figure(prediction_figure(rows), path)
+
+
+def prediction_figure(rows: list[dict[str, Any]]) -> Figure:
+    """Left: mean error (box heights) against horizon, log-log; right: the ratio to constvel."""
+    if not rows:
+        raise ValueError("plot_prediction: no results to plot")
+    fig = Figure(figsize=(10.0, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    error_ax, ratio_ax = fig.subplots(1, 2)
+    motions = list(dict.fromkeys(str(r["motion"]) for r in rows))
+    for i, motion in enumerate(motions):
+        own = sorted((r for r in rows if r["motion"] == motion and r["error_bh"] is not None),
+                     key=lambda r: r["horizon"])
+        ks = [r["horizon"] for r in own]
+        style = dict(marker=MARKERS[i % len(MARKERS)], color=PALETTE[i % len(PALETTE)],
+                     label=motion)
+        error_ax.plot(ks, [r["error_bh"] for r in own], **style)
+        ratios = [(r["horizon"], r["ratio_to_constvel"], r.get("ratio_se") or 0.0) for r in own
+                  if r.get("ratio_to_constvel") is not None]
+        if ratios:
+            ratio_ax.errorbar([x for x, _, _ in ratios], [y for _, y, _ in ratios],
+                              yerr=[2 * e for _, _, e in ratios], capsize=3, **style)
+    _log_log(error_ax)
+    error_ax.set_xlabel("horizon k (frames)")
+    error_ax.set_ylabel("mean error at k (gt box heights)")
+    error_ax.set_title("Closed-loop prediction error from gt state")
+    ratio_ax.set_xscale("log")
+    ratio_ax.xaxis.set_major_formatter(_PlainLogFormatter())
+    ratio_ax.axhline(1.0, color="0.5", linestyle="--")
+    ratio_ax.set_xlabel("horizon k (frames)")
+    ratio_ax.set_ylabel("error / constvel's (± 2 SE)")
+    ratio_ax.set_title("Ratio to constant velocity (below 1: better)")
+    for ax in (error_ax, ratio_ax):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize="small", loc="best")
+    return fig
