@@ -26,7 +26,7 @@ ALL_MOTIONS = ("constvel", "socialforce", "rvo", "simcai")
 SHOWN = ("MOTA", "MOTA_noFP", "IDF1", "HOTA", "MT", "ML", "FP", "FN", "IDSW", "MOTP", "FPS")
 # What the short form sets; with --config alone these belong in the config's experiments.
 SHORT_FORM = ("split", "sequences", "preset", "detections", "min_score", "embedder", "weights",
-              "seed", "seeds", "fps", "repeats", "motion_param", "tracker_param")
+              "seed", "seeds", "fps", "repeats", "motion_param", "tracker_param", "fitted")
 
 
 def add(sub: argparse._SubParsersAction) -> None:
@@ -50,6 +50,10 @@ def add(sub: argparse._SubParsersAction) -> None:
 def _add_short_form(p: argparse.ArgumentParser, motion_default: str = "") -> None:
     options.add_selection(p)
     options.add_tracking(p, motion_default)
+    p.add_argument("--fitted", action="append", metavar="FILE", help="a harness tune "
+                   "fragment (--out): one more variant per model in it, '<model> fitted', "
+                   "beside the defaults; the tables say what it was fitted on and whether "
+                   "the sequences scored were held out (repeatable)")
     options.add_detections(p)
     options.add_cache(p)
     options.add_executor(p)
@@ -132,7 +136,7 @@ def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1
         "params": motion_params(motions, args.motion_param or {}),
     }
     for key in ("sequences", "detections", "min_score", "embedder", "weights", "seed",
-                "seeds"):
+                "seeds", "fitted"):
         if getattr(args, key, None) is not None:  # no seed given: seed 0, as in a config
             section[key] = getattr(args, key)
     try:

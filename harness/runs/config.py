@@ -87,6 +87,7 @@ class Config:
     tables: dict[int, tuple[str, ...]] = field(default_factory=dict)
     path: str | None = None  # the (first) file it came from: names the run folder
     paths: tuple[str, ...] = ()  # every file merged into it, in order
+    tuned: dict[str, Any] | None = None  # a `harness tune` fragment's record of its fit
 
     def options(self, dataset: str) -> DatasetOptions:
         return self.datasets.get(dataset.lower(), DatasetOptions())
@@ -133,7 +134,36 @@ def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
     )
 
 
-TOP_KEYS = {"data_root", "cache_dir", "datasets", "tracker", "motion", "experiments", "tables"}
+TOP_KEYS = {"data_root", "cache_dir", "datasets", "tracker", "motion", "experiments", "tables",
+            "tuned"}
+
+# What a `harness tune` fragment records of its fit (`tuned:`), so a table can say which
+# sequences its parameters were fitted on: key -> (types, what).
+TUNED_KEYS: dict[str, tuple[tuple[type, ...], str]] = {
+    "motion": ((str,), "a motion model name"), "dataset": ((str,), "a dataset name"),
+    "split": ((str,), "train or test"), "objective": ((str,), "an objective"),
+    "train_sequences": ((list,), "a list of sequence names"),
+    "test_sequences": ((list,), "a list of sequence names"),
+    "trials": ((int,), "a whole number"), "seed": ((int,), "a whole number"),
+    "value": ((int, float), "a number"), "command": ((str,), "text"), "date": ((str,), "text"),
+}
+
+
+def _tuned_section(path: Path, value: Any) -> dict[str, Any] | None:
+    if value is None:
+        return None
+    expect(path, "tuned", value, (dict,), "a mapping (what harness tune fitted)")
+    no_unknown(path, "tuned", set(value), set(TUNED_KEYS))
+    for key in ("motion", "dataset", "train_sequences"):
+        if key not in value:
+            raise ConfigError(path, f"tuned: {key!r} is required", "tuned")
+    for key, item in value.items():
+        types, what = TUNED_KEYS[key]
+        expect(path, f"tuned.{key}", item, types, what)
+        if isinstance(item, list):
+            for i, name in enumerate(item):
+                expect(path, f"tuned.{key}.{i}", name, (str,), "a sequence name")
+    return dict(value)
 
 
 ConfigPaths = str | Path | Sequence[str | Path] | None
@@ -213,6 +243,7 @@ def merge_configs(configs: Sequence[Config]) -> Config:
             tables={**out.tables, **c.tables},
             path=out.path if out.path is not None else c.path,
             paths=(*out.paths, *c.paths),
+            tuned=c.tuned if c.tuned is not None else out.tuned,
         )
     for number, names in out.tables.items():
         missing = [n for n in names if n not in out.experiments]
@@ -261,4 +292,4 @@ def _parse(path: Path, data: Any, before: Config) -> Config:
                                     {k: v.detections for k, v in merged_datasets.items()})
     tables = parse_tables(path, data.get("tables"), {**before.experiments, **experiments})
     return Config(root, cache_dir, datasets, tracker, motion, experiments, tables, str(path),
-                  (str(path),))
+                  (str(path),), _tuned_section(path, data.get("tuned")))

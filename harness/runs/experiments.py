@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 EXPERIMENT_KEYS = {
     "dataset", "label", "split", "sequences", "missing", "motion", "detections", "min_score",
-    "seed", "seeds", "embedder", "weights", "repeats", "params", "tracker",
+    "seed", "seeds", "embedder", "weights", "repeats", "params", "tracker", "fitted",
 }
 TABLE_NUMBERS = (1, 2, 3, 4)
 
@@ -55,6 +55,7 @@ class Experiment:
     repeats: int = 1
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # per motion model
     tracker: dict[str, Any] = field(default_factory=dict)
+    fitted: tuple[str, ...] = ()  # `harness tune` fragments: one more variant per model in each
 
 
 @dataclass(frozen=True)
@@ -126,8 +127,68 @@ def slug(text: str) -> str:
     return "".join(c if c.isalnum() or c in "=.-+" else "_" for c in text)
 
 
+def fitted_name(motion: str, fragment: str, experiment: Experiment) -> str:
+    """`simcai fitted`, or `simcai fitted:<file stem>` where several fragments fit it."""
+    same = [f for f in experiment.fitted if motion in load_fragment(f).motion]
+    return f"{motion} fitted" + (f":{Path(fragment).stem}" if len(same) > 1 else "")
+
+
+def load_fragment(path: str) -> Config:
+    """A `fitted:` fragment (read once per process and path)."""
+    from roadtrack.harness.runs.config import load_config
+
+    file = Path(path).resolve()
+    key = (str(file), file.stat().st_mtime_ns if file.is_file() else 0)
+    if key not in _FRAGMENTS:
+        _FRAGMENTS[key] = load_config(path)
+    return _FRAGMENTS[key]
+
+
+_FRAGMENTS: dict[tuple[str, int], Config] = {}
+
+
+def fitted_note(experiment: Experiment, sequences: list[str]) -> list[str]:
+    """What a table's caption says of each fitted variant: where its parameters come from,
+    what they were fitted on, and whether the sequences scored here were held out."""
+    notes = []
+    for path in experiment.fitted:
+        fragment = load_fragment(path)
+        tuned = fragment.tuned or {}
+        for motion in fragment.motion:
+            name = fitted_name(motion, path, experiment)
+            if not tuned:
+                notes.append(f"{name}: parameters from {path}, which does not record what they "
+                             "were fitted on")
+                continue
+            train = list(tuned.get("train_sequences", []))
+            seen = [s for s in sequences if s in train]
+            how = (f"fitted by harness tune ({tuned.get('objective', '?')}, "
+                   f"{tuned.get('trials', '?')} trials) on {tuned.get('dataset')} "
+                   f"{', '.join(train)}")
+            where = (f"scored here on {', '.join(sequences)}: held out" if not seen else
+                     f"scored here on {', '.join(sequences)}, INCLUDING {', '.join(seen)}, "
+                     "the sequences it was tuned on (not a held-out result)")
+            notes.append(f"{name}: {how}; {where}")
+    return notes
+
+
+def fitted_variants(config: Config, experiment: Experiment, tracker: dict[str, Any]
+                    ) -> list[Variant]:
+    """One variant per (fragment, motion model in it): the config's `motion:` parameters of
+    the model (what the fit started from), then the fragment's; its `tracker:` over the
+    experiment's. The experiment's own `params` (grids of the default variants) stay out."""
+    out = []
+    for path in experiment.fitted:
+        fragment = load_fragment(path)
+        for motion, params in fragment.motion.items():
+            own = {**config.motion_params(motion), **params}
+            out.append(Variant(fitted_name(motion, path, experiment), motion, {}, own,
+                               {**tracker, **fragment.tracker}))
+    return out
+
+
 def variants(config: Config, experiment: Experiment) -> list[Variant]:
-    """Every motion model times every grid point, in a fixed order."""
+    """Every motion model times every grid point, in a fixed order; then the fitted ones."""
     out = []
     tracker = {**config.tracker_params(experiment.dataset, experiment.detections),
                **experiment.tracker}  # a list anywhere in the precedence chain is a grid
@@ -140,7 +201,37 @@ def variants(config: Config, experiment: Experiment) -> list[Variant]:
                 grid = {k: point[k] for k in keys}
                 name = " ".join([motion, *(f"{k}={v}" for k, v in grid.items())])
                 out.append(Variant(name, motion, grid, m_point, t_point))
-    return out
+    return out + fitted_variants(config, experiment, tracker)
+
+
+def _fitted(path: Path, where: str, value: Any) -> tuple[str, ...]:
+    """`fitted: FILE` or a list: `harness tune` fragments (relative to the config file), each
+    loaded and checked now; a grid in one is an error (a fit is one point)."""
+    if value is None:
+        return ()
+    items = [value] if isinstance(value, str) else expect(path, where, value, (list,),
+                                                          "a fragment file or a list of them")
+    out = []
+    for i, item in enumerate(items):
+        key = where if isinstance(value, str) else f"{where}.{i}"
+        expect(path, key, item, (str,), "a fragment file (harness tune --out)")
+        file = Path(item)
+        if not file.is_absolute() and path.is_file():
+            file = path.parent / file
+        try:
+            fragment = load_fragment(str(file))
+        except (OSError, ValueError) as exc:
+            raise ConfigError(path, f"{key}: {exc}", key) from None
+        if not fragment.motion:
+            raise ConfigError(path, f"{key}: {file} has no motion: section to fit a variant "
+                                    "with", key)
+        for motion, params in fragment.motion.items():
+            grids = [k for k, v in {**params, **fragment.tracker}.items() if isinstance(v, list)]
+            if grids:
+                raise ConfigError(path, f"{key}: {file}: {motion}'s {grids[0]!r} is a grid; a "
+                                        "fitted variant is one point", key)
+        out.append(str(file))
+    return tuple(out)
 
 
 def _names(path: Path, key: str, value: Any, known: list[str] | None = None,
@@ -283,6 +374,7 @@ def parse_experiment(path: Path, name: str, data: Any,
         seeds=seeds, embedder=_embedder(path, f"{where}.embedder", data.get("embedder")),
         weights=_optional(path, f"{where}.weights", data.get("weights"), (str,), "a file path"),
         repeats=repeats, params={k: dict(v) for k, v in params.items()}, tracker=dict(tracker),
+        fitted=_fitted(path, f"{where}.fitted", data.get("fitted")),
     )
 
 

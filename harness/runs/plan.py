@@ -32,6 +32,7 @@ from roadtrack.harness.runs.experiments import (
     Experiment,
     Unit,
     check_seeded,
+    fitted_note,
     seed_tag,
     slug,
     variants,
@@ -154,7 +155,24 @@ def plan(config: Config, root: Path, cache_dir: Path | None
                         frames=seq.info.length, inputs=inputs, seed_tag=tag,
                         **_paths(name, variant.name, tag, f"{seq.benchmark}-{exp.split}", seq_name),
                     ))
+        ran = list(dict.fromkeys(u.sequence for u in units if u.experiment == name))
+        notes[name] += fitted_note(exp, ran) + tuned_note(config, exp, ran)
     return units, notes
+
+
+def tuned_note(config: Config, exp: Experiment, sequences: list[str]) -> list[str]:
+    """A fragment merged into the config (`--config main --config best.yaml`) changes the
+    model's parameters in every experiment: say so, and whether this one was held out."""
+    tuned = config.tuned
+    if not tuned or tuned.get("motion") not in exp.motion:
+        return []
+    train = list(tuned.get("train_sequences", []))
+    seen = [s for s in sequences if s in train]
+    held = ("INCLUDING " + ", ".join(seen) + ", the sequences they were tuned on (not a "
+            "held-out result)" if seen else "held out")
+    return [f"{tuned['motion']}'s parameters come from a harness tune fragment "
+            f"({tuned.get('objective', '?')} on {tuned.get('dataset')} {', '.join(train)}); "
+            f"this experiment's sequences: {held}"]
 
 
 def _paths(experiment: str, variant: str, tag: str, benchmark: str, sequence: str
