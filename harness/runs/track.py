@@ -127,16 +127,18 @@ def _same_outputs(a: Boxes, b: Boxes) -> bool:
 def time_passes(trackers: list[RoadTrack], name: str, detections: Boxes, length: int,
                 features: np.ndarray | None = None, repeats: int = 1,
                 labels: list[str] | None = None,
-                on_done: Callable[[int, Timing], None] | None = None) -> list[Timing]:
+                on_done: Callable[[int, Timing], None] | None = None,
+                warmup: bool = True) -> list[Timing]:
     """Time every tracker on the same detections: a warm-up pass each (numba's cached kernels
     load, caches fill), then `repeats` round-robin rounds. Passes of one tracker must give
     identical outputs: the tracker is deterministic, so a difference is a bug. `on_done(i,
     timing)` is called as soon as tracker i's last pass is done (its unit can be saved then,
-    so an interrupt loses as little as the round-robin allows)."""
+    so an interrupt loses as little as the round-robin allows). `warmup=False` skips the
+    warm-up: for callers that want the outputs, not the times (`harness tune`'s trials)."""
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
     pin_threads()
-    for tracker in trackers:
+    for tracker in trackers if warmup else ():
         track_sequence(tracker, name, detections, length, features)  # warm-up, untimed
     passes: list[list[TrackResult]] = [[] for _ in trackers]
     timings: list[Timing] = []
