@@ -51,6 +51,10 @@ bench: install
 	$(THREADS) $(VENV)/bin/harness bench --scaling --repeats 5 --json results/bench/scaling.json
 	$(THREADS) $(VENV)/bin/harness bench --detections gt-noise:mot17-frcnn --dataset mot17 \
 	  --data-root $(DATA) --json results/bench/gtnoise.json
+	$(THREADS) $(VENV)/bin/harness bench --prediction --dataset traf --fps 30 --data-root $(DATA) \
+	  --json results/bench/prediction-traf.json
+	$(THREADS) $(VENV)/bin/harness bench --prediction --dataset synth --sequences dense-100,crowd-300 \
+	  --json results/bench/prediction-synth.json
 
 # How far simulated detections are from real ones (docs/detections.md): leave one sequence out.
 validate: install

@@ -16,6 +16,19 @@ experiments:
     detections: gt-noise:paper-traf
     seeds: 5
     motion: [constvel, socialforce, rvo, simcai]
+  # Table IV also shows the models fitted by harness tune (configs/fitted/traf-*-idf1.yaml:
+  # motion and tracker parameters, objective IDF1, on TRAF29, TRAF53_1, TRAF53_2 with these
+  # detections and seeds 0-1) beside the defaults, so it runs on the other three sequences:
+  # every row of it is held out for the fitted variants (docs/prediction.md).
+  traf-heldout:
+    dataset: traf
+    label: TRAF gt, held out (TRAF53_5, TRAF53_6, TRAF53_7)
+    sequences: [TRAF53_5, TRAF53_6, TRAF53_7]
+    detections: gt-noise:paper-traf
+    seeds: 5
+    motion: [constvel, socialforce, rvo, simcai]
+    fitted: [fitted/traf-constvel-idf1.yaml, fitted/traf-socialforce-idf1.yaml,
+             fitted/traf-rvo-idf1.yaml, fitted/traf-simcai-idf1.yaml]
   # Table II: KITTI-16 is a MOT15 test sequence (no public gt): tracked and written as a
   # submission when it is under the data root; the train KITTI sequences are scored as a proxy.
   kitti:
@@ -55,4 +68,4 @@ tables:
   1: {experiments: [traf]}
   2: {experiments: [kitti, kitti16]}
   3: {experiments: [mot15, mot16, mot15-test, mot16-test]}
-  4: {experiments: [traf]}
+  4: {experiments: [traf-heldout]}

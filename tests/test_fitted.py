@@ -104,13 +104,23 @@ def test_a_missing_fragment_names_the_experiment_key(tmp_path: Path) -> None:
 
 def test_table_iv_shows_the_fitted_row_and_the_split(tmp_path: Path, capsys) -> None:
     main_, frag = _files(tmp_path)
+    # a tracker-only fit (constvel has no motion parameters): its row is not the default's
+    (tmp_path / "tune" / "cv.yaml").write_text("motion: {constvel: {}}\ntracker: {max_age: 5}\n")
+    main_.write_text(main_.read_text().replace("fitted: tune/best.yaml",
+                                               "fitted: [tune/cv.yaml, tune/best.yaml]"))
     assert main(["run", "--config", str(main_), "--out", str(tmp_path / "runs"),
                  "--executor", "serial", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "simcai fitted" in out and "held out" in out
+    assert "constvel fitted: parameters from" in out  # no tuned: record, and it says so
     (table,) = (tmp_path / "runs").glob("*/tables/table4.md")
     text = table.read_text()
     assert "simcai fitted" in text and "fitted by harness tune" in text
+    rows = [line.split("|")[2:4] for line in text.splitlines() if line.startswith("| ")]
+    names = [(name.strip(), source.strip()) for name, source in rows]
+    # the defaults are compared with the paper; each fitted variant is a row of its own
+    assert ("Const. Vel", "paper") in names and ("constvel fitted", "ours") in names
+    assert ("constvel fitted", "paper") not in names
     # the short form takes it too
     assert main(["run", "--motion", "simcai", "--dataset", "synth", "--preset", "sparse-10",
                  "--fitted", str(frag), "--out", str(tmp_path / "runs2"), "--executor",

@@ -257,7 +257,7 @@ class Variant:
 
     variant: str
     motion: str
-    default: bool  # params == {}
+    default: bool  # the model with its defaults: params == {} and no grid or fit in the name
 
     @property
     def name(self) -> str:
@@ -281,7 +281,8 @@ def _experiment(metrics: pd.DataFrame, number: int, name: str) -> pd.DataFrame:
 def _run_order(rows: pd.DataFrame) -> list[Variant]:
     """The experiment's variants in run order: the config's first motion model first."""
     unique = rows.drop_duplicates("variant")
-    return [Variant(str(r.variant), str(r.motion), _params_empty(r.params))
+    return [Variant(str(r.variant), str(r.motion),
+                    _params_empty(r.params) and str(r.variant) == str(r.motion))
             for r in unique.itertuples(index=False)]
 
 
