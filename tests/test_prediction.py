@@ -78,7 +78,7 @@ def test_constvel_error_on_accelerated_gt_is_the_closed_form() -> None:
     points = {7: [(t, 5 + 1.0 * t + 0.5 * a * t * t, 100.0) for t in range(1, length + 1)]}
     tracks = [_tracks(points, length, h=20.0)]
     rows = prediction_benchmark(tracks, {}, horizons=(1, 5, 10), history=0, stride=1)
-    for row in rows:
+    for row in (r for r in rows if r["motion"] == BASELINE):
         k = row["horizon"]
         assert row["motion"] == BASELINE and row["ratio_to_constvel"] == 1.0
         assert row["error_px"] == pytest.approx(a * k * (k + 1) / 2, rel=1e-9)
@@ -139,7 +139,8 @@ def test_every_model_is_scored_on_the_same_samples_and_types_come_from_classes()
     rows = prediction_benchmark(
         tracks, {m: (lambda m=m: get_motion_model(m)) for m in ("simcai", "rvo")},
         horizons=(1, 10), history=5, stride=5)
-    assert [r["motion"] for r in rows] == ["constvel"] * 2 + ["simcai"] * 2 + ["rvo"] * 2
+    assert [r["motion"] for r in rows] == (["constvel"] * 2 + ["constvel-fit"] * 2
+                                           + ["simcai"] * 2 + ["rvo"] * 2)
     for k in (1, 10):
         same = {r["agents"] for r in rows if r["horizon"] == k}
         assert len(same) == 1

@@ -38,6 +38,9 @@ from roadtrack.trackers.agents import AGENT_TYPES, agent_types
 from roadtrack.trackers.motion.base import MotionModel, MotionState
 
 BASELINE = "constvel"
+# The velocity baselines every model is compared with: the filter's (two-step) velocity, and
+# the least-squares velocity over the same history a model with memory may use.
+BASELINES = (BASELINE, "constvel-fit")
 DEFAULT_HORIZONS = (1, 5, 10, 30)
 DEFAULT_HISTORY = 15  # true frames a model with memory sees before each origin
 DEFAULT_STRIDE = 10  # frames between origins (consecutive origins' rollouts are near copies)
@@ -230,14 +233,23 @@ def ratio_se(model: np.ndarray, base: np.ndarray, clusters: np.ndarray) -> float
     return float(np.sqrt(g / (g - 1) * (residual ** 2).sum()) / base.sum())
 
 
-def _group(err: dict[str, np.ndarray], base: dict[str, np.ndarray] | None, mask: np.ndarray,
-           clusters: np.ndarray) -> dict[str, Any]:
+# (ratio field, its standard error's field) against each reference a row is compared with
+REFERENCES = {"constvel": ("ratio_to_constvel", "ratio_se"),
+              "baseline": ("ratio_to_baseline", "ratio_to_baseline_se")}
+
+
+def _group(err: dict[str, np.ndarray], refs: dict[str, dict[str, np.ndarray] | None],
+           mask: np.ndarray, clusters: np.ndarray) -> dict[str, Any]:
+    """The stats of the samples in `mask`, with the ratio to each reference ("constvel", the
+    stronger "baseline") that is given."""
     row = _stats(err["bh"][mask], err["px"][mask])
-    if base is not None and row["agents"]:
+    for ref, base in refs.items():
+        if base is None or not row["agents"]:
+            continue
+        ratio, se = REFERENCES[ref]
         b = base["bh"][mask]
-        row["ratio_to_constvel"] = float(err["bh"][mask].mean() / b.mean()) if b.mean() > 0 \
-            else None
-        row["ratio_se"] = ratio_se(err["bh"][mask], b, clusters[mask])
+        row[ratio] = float(err["bh"][mask].mean() / b.mean()) if b.mean() > 0 else None
+        row[se] = ratio_se(err["bh"][mask], b, clusters[mask])
     return row
 
 
@@ -248,31 +260,45 @@ def _density_label(n: np.ndarray) -> np.ndarray:
     return out
 
 
+def stronger_baseline(results: dict[str, dict[int, dict[str, np.ndarray]]], k: int
+                      ) -> str | None:
+    """The baseline (of BASELINES run) with the lower mean error at horizon k; ties: the
+    first. Every model is compared with it, so none wins by denoising its velocity alone."""
+    run = [b for b in BASELINES if b in results and len(results[b][k]["bh"])]
+    return min(run, key=lambda b: results[b][k]["bh"].mean()) if run else None
+
+
 def summarize(the_plan: Plan, results: dict[str, dict[int, dict[str, np.ndarray]]],
               tracks: Sequence[GtTracks]) -> list[dict[str, Any]]:
-    """One row per (model, horizon), in model order then horizon: the interface's fields."""
+    """One row per (model, horizon), in model order then horizon: the interface's fields,
+    with `baseline` (the stronger of constvel and constvel-fit at this horizon) and the
+    ratio to it beside the ratio to constvel, in every breakdown."""
     out = []
     for name, errs in results.items():
         for k in the_plan.horizons:
             ctx, err = the_plan.context[k], errs[k]
-            base = results[BASELINE][k] if BASELINE in results and name != BASELINE else None
+            best = stronger_baseline(results, k)
+            refs = {"constvel": results[BASELINE][k] if BASELINE in results else None,
+                    "baseline": results[best][k] if best is not None else None}
+            base = refs["constvel"]
             clusters = ctx["sequence"] * 10**9 + the_plan.origin[ctx["origin"].astype(int)] \
                 // CLUSTER_FRAMES if len(ctx["origin"]) else np.zeros(0, np.int64)
             everyone = np.ones(len(err["bh"]), bool)
-            row = {"motion": name, "horizon": k, **_group(err, base, everyone, clusters)}
+            row = {"motion": name, "horizon": k, "baseline": best,
+                   **_group(err, refs, everyone, clusters)}
             if base is None:
-                row["ratio_to_constvel"] = 1.0 if name == BASELINE else None
+                row["ratio_to_constvel"] = None
             types = np.asarray(ctx["type"], np.int64)
-            row["by_type"] = {AGENT_TYPES[t]: _group(err, base, types == t, clusters)
+            row["by_type"] = {AGENT_TYPES[t]: _group(err, refs, types == t, clusters)
                               for t in np.unique(types)}
             labels = _density_label(np.asarray(ctx["density"], np.int64))
-            row["by_density"] = {label: _group(err, base, labels == label, clusters)
+            row["by_density"] = {label: _group(err, refs, labels == label, clusters)
                                  for *_, label in DENSITY_BINS if (labels == label).any()}
             inter = np.asarray(ctx["interacting"], bool)
-            row["interacting"] = _group(err, base, inter, clusters)
-            row["free"] = _group(err, base, ~inter, clusters)
+            row["interacting"] = _group(err, refs, inter, clusters)
+            row["free"] = _group(err, refs, ~inter, clusters)
             seqs = np.asarray(ctx["sequence"], np.int64)
-            row["sequences"] = {tracks[s].name: _group(err, base, seqs == s, clusters)
+            row["sequences"] = {tracks[s].name: _group(err, refs, seqs == s, clusters)
                                 for s in np.unique(seqs)}
             out.append(row)
     return out
@@ -282,15 +308,13 @@ def prediction_benchmark(tracks: Sequence[GtTracks], models: dict[str, Callable[
                          horizons: Iterable[int] = DEFAULT_HORIZONS,
                          history: int = DEFAULT_HISTORY, stride: int = DEFAULT_STRIDE
                          ) -> list[dict[str, Any]]:
-    """Every model (constvel first, added when missing: the ratios need it) on one plan.
-    `models` maps a name to a factory, so every model starts fresh."""
+    """Every model on one plan, the baselines first (constvel and constvel-fit, added with
+    their defaults when missing: the ratios need them). `models` maps a name to a factory,
+    so every model starts fresh."""
     from roadtrack.trackers.motion import get_motion_model
 
-    if BASELINE not in models:
-        models = {BASELINE: lambda: get_motion_model(BASELINE), **models}
-    else:
-        models = {BASELINE: models[BASELINE], **{k: v for k, v in models.items()
-                                                 if k != BASELINE}}
+    first = {b: models.get(b, lambda b=b: get_motion_model(b)) for b in BASELINES}
+    models = {**first, **{k: v for k, v in models.items() if k not in first}}
     the_plan = plan(tracks, horizons, history, stride)
     results = {name: errors(the_plan, rollout(make(), tracks, the_plan))
                for name, make in models.items()}
@@ -304,22 +328,30 @@ def mean_error(model: MotionModel, tracks: Sequence[GtTracks], the_plan: Plan, h
 
 
 def format_prediction(rows: list[dict[str, Any]]) -> str:
-    """The overall table, then where each model gains or loses (ratio per group, at each k)."""
+    """The overall error and both ratios, then where each model gains or loses against the
+    stronger baseline (ratio per group, at each k)."""
     horizons = sorted({r["horizon"] for r in rows})
     models = list(dict.fromkeys(r["motion"] for r in rows))
     by = {(r["motion"], r["horizon"]): r for r in rows}
+    width = 36
 
-    def cell(r: dict[str, Any] | None, key: str = "ratio_to_constvel") -> str:
+    def cell(r: dict[str, Any] | None, key: str) -> str:
         if not r or r.get(key) is None:
             return "-"
-        se = r.get("ratio_se") if key == "ratio_to_constvel" else None
-        return f"{r[key]:.3f}" + (f"±{se:.3f}" if se is not None else "")
+        se = {ratio: error for ratio, error in REFERENCES.values()}.get(key)
+        spread = r.get(se) if se else None
+        return f"{r[key]:.3f}" + (f"±{spread:.3f}" if spread is not None else "")
 
-    head = "".join(f"{f'k={k}':>14}" for k in horizons)
-    lines = [f"{'error (box heights)':<22}{head}"]
-    for m in models:
-        lines.append(f"{m:<22}" + "".join(f"{cell(by[m, k], 'error_bh'):>14}" for k in horizons))
-    lines.append(f"\n{'ratio to constvel':<22}{head}")
+    def table(title: str, key: str, names: list[str]) -> list[str]:
+        head = "".join(f"{f'k={k}':>14}" for k in horizons)
+        return [f"{title:<{width}}{head}"] + [
+            f"{m:<{width}}" + "".join(f"{cell(by[m, k], key):>14}" for k in horizons)
+            for m in names]
+
+    lines = table("error (box heights)", "error_bh", models)
+    lines += ["", *table("ratio to constvel", "ratio_to_constvel", models)]
+    best = " ".join(f"k={k}: {by[models[0], k].get('baseline')}" for k in horizons)
+    lines += ["", f"ratio to the stronger baseline ({best})"]
     groups: list[tuple[str, Callable[[dict[str, Any]], dict[str, Any] | None]]] = [
         ("all", lambda r: r), ("interacting", lambda r: r["interacting"]),
         ("free", lambda r: r["free"])]
@@ -328,10 +360,12 @@ def format_prediction(rows: list[dict[str, Any]]) -> str:
         groups.append((f"density {label}", lambda r, lab=label: r["by_density"].get(lab)))
     for t in dict.fromkeys(t for r in base_rows for t in r["by_type"]):
         groups.append((t, lambda r, t=t: r["by_type"].get(t)))
-    for m in models[1:]:
+    for m in models:
+        if m in BASELINES:
+            continue
         for label, pick in groups:
             n = pick(by[m, horizons[0]])
             count = f" (n={n['agents']})" if n else ""
-            lines.append(f"{m + ' ' + label + count:<36}"[:36].ljust(36) + "".join(
-                f"{cell(pick(by[m, k])):>14}" for k in horizons))
+            lines.append(f"{m + ' ' + label + count:<{width}}"[:width].ljust(width) + "".join(
+                f"{cell(pick(by[m, k]), 'ratio_to_baseline'):>14}" for k in horizons))
     return "\n".join(lines)
