@@ -7,7 +7,7 @@ DATA   ?= $(if $(ROADTRACK_DATA),$(ROADTRACK_DATA),../shared/data)
 # Benchmarks and tests run single-threaded (conventions.md, "Timing").
 THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
-.PHONY: install demo test test-fast stress lint bench validate peers clean regress table1 table2 table3 table4 tables
+.PHONY: install demo test test-fast stress lint bench validate peers clean regress table1 table2 table3 table4 tables train-synth train-traf
 
 install: $(STAMP)
 
@@ -85,6 +85,23 @@ peers: install
 	for d in MOT15 MOT17; do $(THREADS) .venv-peers/bin/python tools/peers.py --data-root $(DATA) --dataset $$d --out results/peers; done
 	for t in SORTTracker ByteTrackTracker; do \
 	  $(VENV)/bin/harness score --benchmark MOT17 --gt-root $(DATA)/MOT17/train --tracker-dir results/peers/MOT17-train/$$t/data | tail -1; done
+
+# The learned motion model (docs/learned.md). train-synth regenerates the shipped weights,
+# trackers/motion/weights/synth.npz, from synth scenes that are not the held-out test presets
+# (dense-100 and crowd-300 with seed 0): about 40 s on 2 cores. train-traf trains on TRAF's
+# train sequences, validated on TRAF53_2, for the held-out TRAF benchmark. Both train on the
+# one-step loss (--horizons 1): trained on 10 and 30 frame constant-velocity rollouts the
+# model runs away when called every frame on its own predictions (docs/learned.md).
+train-synth: install
+	$(THREADS) $(VENV)/bin/harness train-motion --dataset synth \
+	  --train-sequences urban-30,dense-100-seed1,crowd-300-seed1 \
+	  --val-sequences dense-100-seed2,crowd-300-seed2 --horizons 1 --epochs 60 --seed 0 \
+	  --no-progress --out trackers/motion/weights/synth.npz
+
+train-traf: install
+	$(THREADS) $(VENV)/bin/harness train-motion --dataset traf --data-root $(DATA) --fps 30 \
+	  --train-sequences TRAF29,TRAF53_1 --val-sequences TRAF53_2 --horizons 1 --epochs 60 \
+	  --window 22 --history 22 --seed 0 --no-progress --out results/models/learned-traf.npz
 
 clean:
 	rm -rf $(VENV) .venv-peers build dist *.egg-info results/demo results/bench results/peers

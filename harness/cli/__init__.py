@@ -24,8 +24,9 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 # Modules in the order `harness --help` lists their commands.
 COMMAND_MODULES = ("datasets", "score", "run", "detect", "bench", "demo", "table", "regress",
-                   "render", "tune")
-TRACKING_COMMANDS = ("run", "compare", "bench", "demo", "table", "regress", "tune")
+                   "render", "tune", "train_motion")
+TRACKING_COMMANDS = ("run", "compare", "bench", "demo", "table", "regress", "tune",
+                     "train-motion")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -224,7 +224,11 @@ def _prediction(args: argparse.Namespace) -> dict[str, Any]:
     if history < 0 or stride < 1:
         raise ValueError("--history must be >= 0 and --stride >= 1")
     ds, root, config, split, names = selected(args, "bench --prediction")
-    motions = [m.lower() for m in (args.motion or PREDICTION_MOTIONS)]
+    from roadtrack.harness.bench.prediction import BASELINES
+
+    # both baselines always run, with the config's parameters (a fitted window) like the rest
+    motions = list(dict.fromkeys([*BASELINES, *(m.lower() for m in
+                                                (args.motion or PREDICTION_MOTIONS))]))
     factories = motion_factories(args, config, motions)
     seqs = [ds.load(root, n, split, fps=args.fps or config.fps(ds.name)) for n in names]
     start = time.perf_counter()
