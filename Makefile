@@ -66,7 +66,12 @@ validate: install
 # The paper's tables: results/tables/tableN.{md,csv,tex}, Markdown printed. The data root is
 # $(DATA), as for bench and the tests: $ROADTRACK_DATA, else ../shared/data beside the clone
 # (without --data-root, `harness table` reads configs/paper.yaml's data_root: data/ in the clone).
-table1 table2 table3 table4: install
+# configs/paper.yaml's Table IV names the learned model trained on TRAF (make train-traf), so
+# every table target needs its weights: they are trained once (about 15 s), not committed.
+results/models/learned-traf.npz:
+	$(MAKE) train-traf
+
+table1 table2 table3 table4: install results/models/learned-traf.npz
 	$(THREADS) $(VENV)/bin/harness table $(subst table,,$@) --config configs/paper.yaml \
 	  --data-root $(DATA) --no-progress
 

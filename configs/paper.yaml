@@ -26,9 +26,12 @@ experiments:
     sequences: [TRAF53_5, TRAF53_6, TRAF53_7]
     detections: gt-noise:paper-traf
     seeds: 5
-    motion: [constvel, socialforce, rvo, simcai]
-    fitted: [fitted/traf-constvel-idf1.yaml, fitted/traf-socialforce-idf1.yaml,
-             fitted/traf-rvo-idf1.yaml, fitted/traf-simcai-idf1.yaml]
+    # constvel-fit: the fair baseline (least-squares velocity); learned: the shipped model
+    # (trained on synth) by default, and as fitted, the one make train-traf trains on TRAF
+    motion: [constvel, constvel-fit, socialforce, rvo, simcai, learned]
+    fitted: [fitted/traf-constvel-idf1.yaml, fitted/traf-constvel-fit-prediction.yaml,
+             fitted/traf-socialforce-idf1.yaml, fitted/traf-rvo-idf1.yaml,
+             fitted/traf-simcai-idf1.yaml, fitted/traf-learned.yaml]
   # Table II: KITTI-16 is a MOT15 test sequence (no public gt): tracked and written as a
   # submission when it is under the data root; the train KITTI sequences are scored as a proxy.
   kitti:

@@ -185,3 +185,26 @@ def test_weights_files_are_checked(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="not found"):
         get_motion_model("learned", weights=str(tmp_path / "none.npz"))
     assert set(LAYERS) | set(NORMS) <= set(loaded.arrays)
+
+
+@pytest.mark.parametrize("weights", ["shipped", "random"])
+def test_the_numba_kernel_equals_the_numpy_definition(tmp_path: Path, weights: str) -> None:
+    path = None
+    if weights == "random":
+        config = FeatureConfig(history=5, neighbours=3, radius=4.0, window=4)
+        path = tmp_path / "random.npz"
+        save_weights(path, _arrays(config, 7, zero_head=False), config, {})
+    params = {} if path is None else {"weights": str(path)}
+    fast = get_motion_model("learned", **params)
+    ref = get_motion_model("learned", use_numba=False, **params)
+    rng = np.random.default_rng(8)
+    for n in (0, 1, 2, 5, 40, 130):
+        state = _state(rng, n)
+        fast_carry = ref_carry = None
+        for _ in range(6):
+            got, fast_carry = fast.predict(state, fast_carry)
+            want, ref_carry = ref.predict(state, ref_carry)
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+            drop = rng.random(len(state)) < 0.1  # tracks end: their history goes
+            state = MotionState(state.ids[~drop], (state.positions + want)[~drop], want[~drop],
+                                state.sizes[~drop], state.types[~drop])

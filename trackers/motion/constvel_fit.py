@@ -37,8 +37,8 @@ class ConstantVelocityFit(MotionModel):
         return TrackHistory.empty(self.window)
 
     def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, TrackHistory]:
-        history = history_of(carry, self.window).appended(state.ids, state.positions)
-        positions, valid = history.of(state.ids)
+        history, positions, valid = history_of(carry, self.window).extended(state.ids,
+                                                                             state.positions)
         slope, count = fitted_velocity(positions, valid)
         velocities = np.where((count >= 2)[:, None], slope,
                               np.asarray(state.velocities, np.float64).reshape(-1, 2))

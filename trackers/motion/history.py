@@ -46,12 +46,18 @@ class TrackHistory:
 
     def appended(self, ids: np.ndarray, positions: np.ndarray) -> TrackHistory:
         """The history of exactly these tracks, with `positions` (n, 2) as the newest entry."""
+        return self.extended(ids, positions)[0]
+
+    def extended(self, ids: np.ndarray, positions: np.ndarray
+                 ) -> tuple[TrackHistory, np.ndarray, np.ndarray]:
+        """`appended`, and the new history's positions and valid flags in the order of `ids`
+        (what `of(ids)` of it would give, without looking them up again)."""
         ids = np.asarray(ids, np.int64)
         past, valid = self.of(ids)
         past = np.concatenate([past[:, 1:], np.asarray(positions, np.float64)[:, None]], axis=1)
         valid = np.concatenate([valid[:, 1:], np.ones((len(ids), 1), bool)], axis=1)
         order = np.argsort(ids, kind="stable")
-        return TrackHistory(ids[order], past[order], valid[order])
+        return TrackHistory(ids[order], past[order], valid[order]), past, valid
 
 
 def history_of(carry: TrackHistory | None, length: int) -> TrackHistory:

@@ -37,6 +37,7 @@ from ..agents import AgentType
 from .base import MotionModel, MotionState
 from .history import TrackHistory, fitted_velocity, history_of
 from .params import Check
+from .rvo import median
 
 SHIPPED = Path(__file__).resolve().parent / "weights" / "synth.npz"
 N_TYPES = len(AgentType)
@@ -111,8 +112,7 @@ def features(positions: np.ndarray, velocities: np.ndarray, sizes: np.ndarray,
     mask = np.zeros((n, k), bool)
     if n >= 2 and k > 0:
         want = min(k + 1, n)
-        _, idx = cKDTree(p).query(p, k=want)
-        idx = np.asarray(idx).reshape(n, want)[:, 1:]  # the nearest is the agent itself
+        idx = neighbour_index(p, k)[:, :want - 1]
         rel = (p[idx] - p[:, None, :]) / h[:, None, None]
         dist = np.hypot(rel[..., 0], rel[..., 1])
         rel_v = (base[idx] - base[:, None, :]) / h[:, None, None]
@@ -125,6 +125,26 @@ def features(positions: np.ndarray, velocities: np.ndarray, sizes: np.ndarray,
         mask[:, :want - 1] = dist < config.radius
         nbr[~mask] = 0.0
     return {"own": own, "nbr": nbr, "mask": mask, "base": base, "heights": h}
+
+
+BRUTE_MAX = 128  # up to this many agents all pairs beat building a k-d tree
+
+
+def neighbour_index(p: np.ndarray, k: int) -> np.ndarray:
+    """(n, k) the k nearest other agents of each, nearest first (-1 where there are fewer),
+    shared by the numpy features and the numba kernel: all pairs in numba up to BRUTE_MAX
+    agents (ties by index), one k-d tree query above."""
+    n = len(p)
+    if 2 <= n <= BRUTE_MAX and k > 0:
+        from .learned_kernel import nearest_brute
+
+        return nearest_brute(np.ascontiguousarray(p, np.float64), k)
+    out = np.full((n, k), -1, np.int64)
+    if n >= 2 and k > 0:
+        want = min(k + 1, n)
+        _, idx = cKDTree(p).query(p, k=want)
+        out[:, :want - 1] = np.asarray(idx).reshape(n, want)[:, 1:]  # the nearest is itself
+    return out
 
 
 def _relu(x: np.ndarray) -> np.ndarray:
@@ -252,23 +272,39 @@ class Learned(MotionModel):
     name = "learned"
     checks: ClassVar[Mapping[str, Check]] = {"weights": _weights_file}
 
-    def __init__(self, weights: str | None = None) -> None:
+    def __init__(self, weights: str | None = None, use_numba: bool = True) -> None:
         self.check_params(locals())
         self.weights_path = Path(weights) if weights is not None else SHIPPED
         self.weights = _cached(self.weights_path)
         self.config = self.weights.config
+        self.use_numba = bool(use_numba)  # the fused kernel, or the numpy definition
 
     def initial_carry(self) -> TrackHistory:
         return TrackHistory.empty(self.config.carry_length)
 
     def predict(self, state: MotionState, carry: Any = None) -> tuple[np.ndarray, TrackHistory]:
         n = len(state)
-        history = history_of(carry, self.config.carry_length).appended(state.ids,
-                                                                        state.positions)
+        history, past, valid = history_of(carry, self.config.carry_length).extended(
+            state.ids, state.positions)
         if n == 0:
             return np.zeros((0, 2)), history
-        past, valid = history.of(state.ids)
+        if self.use_numba:
+            return self._fused(state, past, valid), history
         f = features(state.positions, state.velocities, state.sizes, state.types, past, valid,
                      self.config)
         correction = forward(self.weights.arrays, f["own"], f["nbr"], f["mask"])
         return f["base"] + f["heights"][:, None] * correction, history
+
+    def _fused(self, state: MotionState, past: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        from .learned_kernel import learned_velocities
+
+        c, a = self.config, self.weights.arrays
+        n = len(state)
+        p = np.ascontiguousarray(state.positions, np.float64).reshape(n, 2)
+        sizes = np.ascontiguousarray(state.sizes, np.float64).reshape(n, 2)
+        median_h = median(np.maximum(sizes[:, 1], 1e-6))
+        return learned_velocities(
+            p, np.ascontiguousarray(state.velocities, np.float64).reshape(n, 2), sizes,
+            np.ascontiguousarray(state.types, np.int64), past, valid,
+            neighbour_index(p, c.neighbours), c.history, c.window, float(c.radius), median_h,
+            N_TYPES, *(a[k] for k in (*NORMS, *LAYERS)))
