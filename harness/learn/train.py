@@ -45,10 +45,15 @@ from roadtrack.harness.learn.data import (
     Samples,
     samples,
 )
+from roadtrack.harness.runs.gt_split import (
+    DATA_SPLIT,
+    check_sequences,
+    load_with_gt,
+    sequence_names,
+)
 from roadtrack.trackers.motion.learned import FeatureConfig, forward
 
 DEFAULT_TRAIN_DIR = "results/train"
-DATA_SPLIT = "train"  # training and validation both need gt: the dataset's train split
 SPEC_VERSION = 1
 SMOOTH = 1e-8  # px^2 under the square root of the training loss (a gradient at 0)
 EVAL_BATCH = 8192
@@ -343,37 +348,6 @@ def feature_config(history: int | None = None, neighbours: int | None = None,
                          float(values["radius"]), int(values["window"]))
 
 
-def _names(flag: str, names: Sequence[str] | None) -> list[str]:
-    out = list(names or [])
-    repeated = sorted({n for n in out if out.count(n) > 1})
-    if repeated:
-        raise ValueError(f"{flag}: {repeated[0]} is given twice")
-    if not out:
-        raise ValueError(f"{flag}: name at least one sequence")
-    return out
-
-
-def _check_sequences(ds: Any, root: Path, flag: str, names: list[str]) -> None:
-    from roadtrack.datasets.synth.generate import DENSITY_NAME_FORM
-
-    for name in names:
-        if not ds.has_sequence(root, name, DATA_SPLIT):
-            there = ", ".join(ds.sequences(root, DATA_SPLIT)) or "none"
-            extra = f"; or any density: {DENSITY_NAME_FORM}" if ds.name == "synth" else ""
-            raise ValueError(f"{flag}: {name!r} is not a {ds.name} {DATA_SPLIT} sequence under "
-                             f"{root}; there: {there}{extra}")
-
-
-def _load(ds: Any, root: Path, names: list[str], fps: float | None) -> list[Any]:
-    seqs = []
-    for name in names:
-        seq = ds.load(root, name, DATA_SPLIT, fps=fps)
-        if seq.gt is None:
-            raise ValueError(f"{ds.name} {name}: no gt, and training needs gt")
-        seqs.append(seq)
-    return seqs
-
-
 def spec_hash(spec: dict[str, Any]) -> str:
     text = json.dumps(spec, sort_keys=True, default=str, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:10]
@@ -452,8 +426,8 @@ def train_motion(dataset: str, train_names: Sequence[str], val_names: Sequence[s
     from roadtrack.harness.runs.plan import input_fingerprint
     from roadtrack.trackers.motion.learned import save_weights
 
-    train_names = _names("--train-sequences", train_names)
-    val_names = _names("--val-sequences", val_names)
+    train_names = sequence_names("--train-sequences", train_names, required=True)
+    val_names = sequence_names("--val-sequences", val_names, required=True)
     overlap = [n for n in val_names if n in train_names]
     if overlap:
         raise ValueError(f"{overlap[0]} is in both --train-sequences and --val-sequences: a "
@@ -479,12 +453,12 @@ def train_motion(dataset: str, train_names: Sequence[str], val_names: Sequence[s
     cfg = config if isinstance(config, Config) else load_config(config)
     ds = registry.get_dataset(dataset)
     root = registry.resolve_data_root(data_root, cfg.data_root, must_exist=ds.needs_data_root)
-    _check_sequences(ds, root, "--train-sequences", train_names)
-    _check_sequences(ds, root, "--val-sequences", val_names)
+    check_sequences(ds, root, "--train-sequences", train_names)
+    check_sequences(ds, root, "--val-sequences", val_names)
     fps = fps if fps is not None else cfg.fps(ds.name)
     began = time.perf_counter()
-    train_seqs = _load(ds, root, train_names, fps)
-    val_seqs = _load(ds, root, val_names, fps)
+    train_seqs = load_with_gt(ds, root, train_names, fps, "training needs gt")
+    val_seqs = load_with_gt(ds, root, val_names, fps, "training needs gt")
     inputs = {s.name: input_fingerprint(s) for s in (*train_seqs, *val_seqs)}
     train_tracks = [sequence_tracks(s) for s in train_seqs]
     val_tracks = [sequence_tracks(s) for s in val_seqs]

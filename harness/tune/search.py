@@ -26,6 +26,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from roadtrack.harness.runs.gt_split import (
+    DATA_SPLIT,
+    check_sequences,
+    load_with_gt,
+    sequence_names,
+)
 from roadtrack.harness.tune.objectives import (
     BASELINE,
     TRACKING_METRICS,
@@ -45,8 +51,8 @@ from roadtrack.harness.tune.space import (
 )
 
 DEFAULT_TUNE_DIR = "results/tune"
+NEEDS_GT = "tuning and its report score against gt"
 STUDY_NAME = "tune"
-DATA_SPLIT = "train"  # tuning and reporting both need gt: the dataset's train split
 SPEC_VERSION = 1
 
 
@@ -65,36 +71,6 @@ def spec_hash(spec: dict[str, Any]) -> str:
 def study_folder(tune_dir: str | Path, motion: str, dataset: str, objective: Objective,
                  spec: dict[str, Any]) -> Path:
     return Path(tune_dir) / f"{motion}-{dataset}-{objective.slug}-{spec_hash(spec)}"
-
-
-def _names(flag: str, names: Sequence[str] | None) -> list[str]:
-    out = list(names or [])
-    repeated = sorted({n for n in out if out.count(n) > 1})
-    if repeated:
-        raise ValueError(f"{flag}: {repeated[0]} is given twice")
-    return out
-
-
-def _check_sequences(ds: Any, root: Path, flag: str, names: list[str]) -> None:
-    from roadtrack.datasets.synth.generate import DENSITY_NAME_FORM
-
-    for name in names:
-        if not ds.has_sequence(root, name, DATA_SPLIT):
-            there = ", ".join(ds.sequences(root, DATA_SPLIT)) or "none"
-            extra = f"; or any density: {DENSITY_NAME_FORM}" if ds.name == "synth" else ""
-            raise ValueError(f"{flag}: {name!r} is not a {ds.name} {DATA_SPLIT} sequence under "
-                             f"{root}; there: {there}{extra}")
-
-
-def _load(ds: Any, root: Path, names: list[str], fps: float | None) -> list[Any]:
-    seqs = []
-    for name in names:
-        seq = ds.load(root, name, DATA_SPLIT, fps=fps)
-        if seq.gt is None:
-            raise ValueError(f"{ds.name} {name}: no gt, and tuning and its report score "
-                             "against gt")
-        seqs.append(seq)
-    return seqs
 
 
 def config_detections(config: Any, dataset: str) -> tuple[str | None, str]:
@@ -331,8 +307,8 @@ def tune(motion: str, dataset: str, train: Sequence[str], test: Sequence[str] | 
     n_seeds = 1 if seeds is None else seeds
     if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
         raise ValueError(f"--seeds must be a whole number >= 1, got {seeds!r}")
-    train = _names("--train-sequences", train)
-    test = _names("--test-sequences", test)
+    train = sequence_names("--train-sequences", train)
+    test = sequence_names("--test-sequences", test)
     if not train:
         raise ValueError("--train-sequences: name at least one sequence to tune on")
     overlap = [n for n in test if n in train]
@@ -343,10 +319,10 @@ def tune(motion: str, dataset: str, train: Sequence[str], test: Sequence[str] | 
     cfg = config if isinstance(config, Config) else load_config(config)
     ds = registry.get_dataset(dataset)
     root = registry.resolve_data_root(data_root, cfg.data_root, must_exist=ds.needs_data_root)
-    _check_sequences(ds, root, "--train-sequences", train)
-    _check_sequences(ds, root, "--test-sequences", test)
+    check_sequences(ds, root, "--train-sequences", train)
+    check_sequences(ds, root, "--test-sequences", test)
     fps = fps if fps is not None else cfg.fps(ds.name)
-    train_seqs = _load(ds, root, train, fps)
+    train_seqs = load_with_gt(ds, root, train, fps, NEEDS_GT)
 
     motion_base = no_grid(f"motion.{motion}", cfg.motion_params(motion))
     specs: dict[str, str] | None = None
@@ -424,7 +400,7 @@ def tune(motion: str, dataset: str, train: Sequence[str], test: Sequence[str] | 
     }
     sets = {"train": train_data}
     if test:
-        sets["test"] = make_data(_load(ds, root, test, fps))
+        sets["test"] = make_data(load_with_gt(ds, root, test, fps, NEEDS_GT))
     scores = {label: {name: data.scores(m, mp, tp) for name, (m, mp, tp) in candidates.items()}
               for label, data in sets.items()}
     tuned_train = scores["train"]["tuned"][obj.key]
