@@ -208,3 +208,19 @@ def test_the_numba_kernel_equals_the_numpy_definition(tmp_path: Path, weights: s
             drop = rng.random(len(state)) < 0.1  # tracks end: their history goes
             state = MotionState(state.ids[~drop], (state.positions + want)[~drop], want[~drop],
                                 state.sizes[~drop], state.types[~drop])
+
+
+def test_history_kernel_equals_its_numpy_definition() -> None:
+    rng = np.random.default_rng(9)
+    fast = ref = TrackHistory.empty(4)
+    ids = np.arange(30)
+    for _ in range(8):
+        keep = rng.random(len(ids)) < 0.85
+        ids = np.concatenate([ids[keep], rng.integers(100, 10_000, 3)])
+        ids = np.unique(ids)[rng.permutation(len(np.unique(ids)))]  # any order, distinct
+        p = rng.normal(0, 50, (len(ids), 2))
+        fast, f_past, f_valid = fast.extended(ids, p)
+        ref, r_past, r_valid = ref.extended(ids, p, use_numba=False)
+        for a, b in ((fast.ids, ref.ids), (fast.positions, ref.positions),
+                     (fast.valid, ref.valid), (f_past, r_past), (f_valid, r_valid)):
+            np.testing.assert_array_equal(a, b)

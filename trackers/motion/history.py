@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -48,11 +49,18 @@ class TrackHistory:
         """The history of exactly these tracks, with `positions` (n, 2) as the newest entry."""
         return self.extended(ids, positions)[0]
 
-    def extended(self, ids: np.ndarray, positions: np.ndarray
+    def extended(self, ids: np.ndarray, positions: np.ndarray, use_numba: bool = True
                  ) -> tuple[TrackHistory, np.ndarray, np.ndarray]:
         """`appended`, and the new history's positions and valid flags in the order of `ids`
-        (what `of(ids)` of it would give, without looking them up again)."""
+        (what `of(ids)` of it would give, without looking them up again). `use_numba`: one
+        kernel pass (the numpy below is its definition; at tracking frame rates the numpy
+        calls' overhead was a third of the `learned` model's frame)."""
         ids = np.asarray(ids, np.int64)
+        if use_numba:
+            new_ids, new_pos, new_valid, past, valid = _extend_kernel(
+                self.ids, self.positions, self.valid, ids,
+                np.ascontiguousarray(positions, np.float64).reshape(len(ids), 2))
+            return TrackHistory(new_ids, new_pos, new_valid), past, valid
         past, valid = self.of(ids)
         past = np.concatenate([past[:, 1:], np.asarray(positions, np.float64)[:, None]], axis=1)
         valid = np.concatenate([valid[:, 1:], np.ones((len(ids), 1), bool)], axis=1)
@@ -87,3 +95,26 @@ def fitted_velocity(positions: np.ndarray, valid: np.ndarray) -> tuple[np.ndarra
     sxy = (dt[..., None] * (positions - p_mean[:, None, :])).sum(axis=1)
     slope = np.where((sxx > 0)[:, None], sxy / np.where(sxx > 0, sxx, 1.0)[:, None], 0.0)
     return slope, count
+
+
+@njit(cache=True, nogil=True)
+def _extend_kernel(old_ids, old_pos, old_valid, ids, positions):  # noqa: PLR0913
+    """`TrackHistory.extended`'s numpy path in one pass: look each id up in the sorted old
+    ids, shift its row by one frame, append the new position; then the rows sorted by id."""
+    n = ids.shape[0]
+    m = old_ids.shape[0]
+    length = old_pos.shape[1]
+    past = np.zeros((n, length, 2))
+    valid = np.zeros((n, length), np.bool_)
+    for i in range(n):
+        at = np.searchsorted(old_ids, ids[i])
+        if at < m and old_ids[at] == ids[i]:
+            for j in range(length - 1):
+                past[i, j, 0] = old_pos[at, j + 1, 0]
+                past[i, j, 1] = old_pos[at, j + 1, 1]
+                valid[i, j] = old_valid[at, j + 1]
+        past[i, length - 1, 0] = positions[i, 0]
+        past[i, length - 1, 1] = positions[i, 1]
+        valid[i, length - 1] = True
+    order = np.argsort(ids, kind="mergesort")
+    return ids[order], past[order], valid[order], past, valid
