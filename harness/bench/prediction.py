@@ -170,11 +170,6 @@ def _context(tracks: Sequence[GtTracks], seq_idx: list[int], origins: list[int],
             for key, v in cols.items()}
 
 
-def _state(ids: np.ndarray, p: np.ndarray, v: np.ndarray, sizes: np.ndarray,
-           types: np.ndarray) -> MotionState:
-    return MotionState(ids, p, v, sizes, types)
-
-
 def rollout(model: MotionModel, tracks: Sequence[GtTracks], the_plan: Plan
             ) -> dict[int, np.ndarray]:
     """Predicted centres per horizon, aligned with `the_plan.context[k]`'s samples."""
@@ -189,13 +184,14 @@ def rollout(model: MotionModel, tracks: Sequence[GtTracks], the_plan: Plan
                 seen = np.flatnonzero(tr.present(f) & tr.present(f - 1))
                 if len(seen):
                     p = tr.centres[f, seen]
-                    _, carry = model.predict(_state(tr.ids[seen], p, p - tr.centres[f - 1, seen],
-                                                    tr.sizes[f, seen], tr.types[seen]), carry)
+                    _, carry = model.predict(MotionState(
+                        tr.ids[seen], p, p - tr.centres[f - 1, seen], tr.sizes[f, seen],
+                        tr.types[seen]), carry)
         ids, sizes, types = tr.ids[scene], tr.sizes[t, scene], tr.types[scene]
         p = tr.centres[t, scene].copy()
         v = p - tr.centres[t - 1, scene]
         for step in range(1, min(last, tr.length - t) + 1):
-            v, carry = model.predict(_state(ids, p, v, sizes, types), carry)
+            v, carry = model.predict(MotionState(ids, p, v, sizes, types), carry)
             v = np.asarray(v, np.float64)
             p = p + v
             if step in predicted:

@@ -47,8 +47,8 @@ from roadtrack.harness.learn.data import (
 )
 from roadtrack.harness.runs.gt_split import (
     DATA_SPLIT,
-    check_sequences,
     load_with_gt,
+    open_dataset,
     sequence_names,
 )
 from roadtrack.trackers.motion.learned import FeatureConfig, forward
@@ -417,11 +417,10 @@ def train_motion(dataset: str, train_names: Sequence[str], val_names: Sequence[s
     with gt), write the weights to `out` (`save_weights`, with provenance) and the run folder
     `<train_dir>/<dataset>-<hash>/` (train.json, curve.png); returns what train.json holds.
     Bad input is a ValueError saying what is wrong, raised before anything is written."""
-    from roadtrack.datasets import registry
     from roadtrack.datasets.atomic import write_text_atomic
     from roadtrack.harness.bench.prediction import sequence_tracks
     from roadtrack.harness.report.plots import save_figure
-    from roadtrack.harness.runs.config import Config, load_config
+    from roadtrack.harness.runs.config import Config
     from roadtrack.harness.runs.fingerprint import fingerprint
     from roadtrack.harness.runs.plan import input_fingerprint
     from roadtrack.trackers.motion.learned import save_weights
@@ -450,12 +449,8 @@ def train_motion(dataset: str, train_names: Sequence[str], val_names: Sequence[s
     if out is None or str(out) == "" or Path(out).is_dir():
         raise ValueError(f"--out must name the weights file to write (MODEL.npz), got {out!r}")
 
-    cfg = config if isinstance(config, Config) else load_config(config)
-    ds = registry.get_dataset(dataset)
-    root = registry.resolve_data_root(data_root, cfg.data_root, must_exist=ds.needs_data_root)
-    check_sequences(ds, root, "--train-sequences", train_names)
-    check_sequences(ds, root, "--val-sequences", val_names)
-    fps = fps if fps is not None else cfg.fps(ds.name)
+    cfg, ds, root, fps = open_dataset(config, dataset, data_root, fps, {
+        "--train-sequences": train_names, "--val-sequences": val_names})
     began = time.perf_counter()
     train_seqs = load_with_gt(ds, root, train_names, fps, "training needs gt")
     val_seqs = load_with_gt(ds, root, val_names, fps, "training needs gt")

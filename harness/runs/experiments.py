@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -160,16 +161,23 @@ def fitted_note(experiment: Experiment, sequences: list[str]) -> list[str]:
                 notes.append(f"{name}: parameters from {path}, which does not record what they "
                              "were fitted on")
                 continue
-            train = list(tuned.get("train_sequences", []))
-            seen = [s for s in sequences if s in train]
             how = (f"fitted by harness tune ({tuned.get('objective', '?')}, "
                    f"{tuned.get('trials', '?')} trials) on {tuned.get('dataset')} "
-                   f"{', '.join(train)}")
-            where = (f"scored here on {', '.join(sequences)}: held out" if not seen else
-                     f"scored here on {', '.join(sequences)}, INCLUDING {', '.join(seen)}, "
-                     "the sequences it was tuned on (not a held-out result)")
-            notes.append(f"{name}: {how}; {where}")
+                   f"{', '.join(tuned.get('train_sequences', []))}")
+            held = held_out(tuned, sequences, "it was")
+            joint = ": " if held == "held out" else ", "
+            notes.append(f"{name}: {how}; scored here on {', '.join(sequences)}{joint}{held}")
     return notes
+
+
+def held_out(tuned: Mapping[str, Any], sequences: list[str], subject: str) -> str:
+    """"held out", or which of `sequences` a fit (`tuned:` record) was tuned on: the words
+    every note about a fit uses, so none reports tuned-on sequences without saying so."""
+    seen = [s for s in sequences if s in tuned.get("train_sequences", [])]
+    if not seen:
+        return "held out"
+    return (f"INCLUDING {', '.join(seen)}, the sequences {subject} tuned on (not a held-out "
+            "result)")
 
 
 def fitted_variants(config: Config, experiment: Experiment, tracker: dict[str, Any]

@@ -24,6 +24,22 @@ def sequence_names(flag: str, names: Sequence[str] | None, required: bool = Fals
     return out
 
 
+def open_dataset(config: Any, dataset: str, data_root: str | Path | None, fps: float | None,
+                 named: dict[str, list[str]]) -> tuple[Any, Any, Path, float | None]:
+    """(config, dataset, data root, frame rate) for fitting: `config` a Config or what
+    `load_config` takes; every list in `named` ({flag: names}) checked to be there; fps the
+    given one, else the config's for the dataset."""
+    from roadtrack.datasets import registry
+    from roadtrack.harness.runs.config import Config, load_config
+
+    cfg = config if isinstance(config, Config) else load_config(config)
+    ds = registry.get_dataset(dataset)
+    root = registry.resolve_data_root(data_root, cfg.data_root, must_exist=ds.needs_data_root)
+    for flag, names in named.items():
+        check_sequences(ds, root, flag, names)
+    return cfg, ds, root, fps if fps is not None else cfg.fps(ds.name)
+
+
 def check_sequences(ds: Any, root: Path, flag: str, names: list[str]) -> None:
     """Every name is a train-split sequence of the dataset (synth: or a density name)."""
     from roadtrack.datasets.synth.generate import DENSITY_NAME_FORM

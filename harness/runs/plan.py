@@ -33,6 +33,7 @@ from roadtrack.harness.runs.experiments import (
     Unit,
     check_seeded,
     fitted_note,
+    held_out,
     seed_tag,
     slug,
     variants,
@@ -166,13 +167,10 @@ def tuned_note(config: Config, exp: Experiment, sequences: list[str]) -> list[st
     tuned = config.tuned
     if not tuned or tuned.get("motion") not in exp.motion:
         return []
-    train = list(tuned.get("train_sequences", []))
-    seen = [s for s in sequences if s in train]
-    held = ("INCLUDING " + ", ".join(seen) + ", the sequences they were tuned on (not a "
-            "held-out result)" if seen else "held out")
+    train = ", ".join(tuned.get("train_sequences", []))
     return [f"{tuned['motion']}'s parameters come from a harness tune fragment "
-            f"({tuned.get('objective', '?')} on {tuned.get('dataset')} {', '.join(train)}); "
-            f"this experiment's sequences: {held}"]
+            f"({tuned.get('objective', '?')} on {tuned.get('dataset')} {train}); "
+            f"this experiment's sequences: {held_out(tuned, sequences, 'they were')}"]
 
 
 def _paths(experiment: str, variant: str, tag: str, benchmark: str, sequence: str

@@ -28,8 +28,8 @@ from typing import Any
 
 from roadtrack.harness.runs.gt_split import (
     DATA_SPLIT,
-    check_sequences,
     load_with_gt,
+    open_dataset,
     sequence_names,
 )
 from roadtrack.harness.tune.objectives import (
@@ -284,8 +284,6 @@ def tune(motion: str, dataset: str, train: Sequence[str], test: Sequence[str] | 
     `config`: paths as `load_config` takes them (None, a path, a list) or a loaded Config.
     `cache_dir`: the detection cache (None: $ROADTRACK_CACHE, else the config's, else
     results/cache; False: no cache). Bad input is a ValueError saying what is wrong."""
-    from roadtrack.datasets import registry
-    from roadtrack.harness.runs.config import Config, load_config
     from roadtrack.harness.runs.plan import input_fingerprint
     from roadtrack.harness.tune.report import write_outputs
 
@@ -316,12 +314,8 @@ def tune(motion: str, dataset: str, train: Sequence[str], test: Sequence[str] | 
         raise ValueError(f"{overlap[0]} is in both --train-sequences and --test-sequences: a "
                          "held-out sequence must not be tuned on")
 
-    cfg = config if isinstance(config, Config) else load_config(config)
-    ds = registry.get_dataset(dataset)
-    root = registry.resolve_data_root(data_root, cfg.data_root, must_exist=ds.needs_data_root)
-    check_sequences(ds, root, "--train-sequences", train)
-    check_sequences(ds, root, "--test-sequences", test)
-    fps = fps if fps is not None else cfg.fps(ds.name)
+    cfg, ds, root, fps = open_dataset(config, dataset, data_root, fps, {
+        "--train-sequences": train, "--test-sequences": test})
     train_seqs = load_with_gt(ds, root, train, fps, NEEDS_GT)
 
     motion_base = no_grid(f"motion.{motion}", cfg.motion_params(motion))
