@@ -14,6 +14,9 @@ class Boxes:
     Arrays share one length n. `xywh` is top-left x, y, width, height in pixels; frames are
     1-based. `cls` is -1 where the source has no class; `vis` is 1 where it has no visibility.
     `row` is the data row each box came from in its file (for error messages), -1 if none.
+    `corners` holds (left, top, right, bottom) exactly as a file in corner format (KITTI) gave
+    them: right = left + width is not always exact in floating point, and the class-wise
+    scorer must see the corners TrackEval reads. None: derived from `xywh` (see `ltrb`).
     """
 
     frame: np.ndarray  # (n,) int64
@@ -23,6 +26,7 @@ class Boxes:
     cls: np.ndarray = field(default=None)  # (n,) int64
     vis: np.ndarray = field(default=None)  # (n,) float64
     row: np.ndarray = field(default=None)  # (n,) int64
+    corners: np.ndarray | None = None  # (n, 4) float64, exact corners where the file had them
 
     def __post_init__(self) -> None:
         n = len(self.frame)
@@ -33,6 +37,17 @@ class Boxes:
         for name in ("id", "xywh", "conf", "cls", "vis", "row"):
             if len(getattr(self, name)) != n:
                 raise ValueError(f"Boxes.{name} has {len(getattr(self, name))} rows, frame has {n}")
+        if self.corners is not None and self.corners.shape != (n, 4):
+            raise ValueError(f"Boxes.corners has shape {self.corners.shape}, expected ({n}, 4)")
+
+    @property
+    def ltrb(self) -> np.ndarray:
+        """(n, 4) left, top, right, bottom: the file's own corners, else x + w and y + h (the
+        arithmetic TrackEval uses on xywh boxes)."""
+        if self.corners is not None:
+            return self.corners
+        x, y, w, h = self.xywh.T
+        return np.column_stack([x, y, x + w, y + h]) if len(self) else np.zeros((0, 4))
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -51,6 +66,7 @@ class Boxes:
         return Boxes(
             self.frame[mask], self.id[mask], self.xywh[mask], self.conf[mask],
             self.cls[mask], self.vis[mask], self.row[mask],
+            None if self.corners is None else self.corners[mask],
         )
 
     def frame_offsets(self, length: int) -> np.ndarray:

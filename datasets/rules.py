@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .classes import DETRAC_CLASS_MAP, KITTI_CLASS_MAP, SYNTH_CLASS_MAP, ClassMap
+
 # MOTChallenge class ids (MOT16 paper, Table 2).
 MOT_CLASSES = {
     "pedestrian": 1, "person_on_vehicle": 2, "car": 3, "bicycle": 4, "motorbike": 5,
@@ -45,6 +47,9 @@ RULES: dict[str, EvalRules] = {
     # Synthetic scenes (datasets/synth): every agent type counts; gt of conf 0 (under 10 %
     # visible) is ignored, as everywhere.
     "SYNTH": EvalRules("SYNTH", None),
+    # Vehicle benchmarks scored over all classes at once (their class-wise rules are below).
+    "KITTI": EvalRules("KITTI", None),
+    "DETRAC": EvalRules("DETRAC", None),
 }
 
 
@@ -54,3 +59,53 @@ def rules_for(benchmark: str) -> EvalRules:
     except KeyError:
         known = ", ".join(RULES)
         raise ValueError(f"unknown benchmark {benchmark!r}; known: {known}") from None
+
+
+@dataclass(frozen=True)
+class ClasswiseRules:
+    """How a dataset with classes is scored class by class (TrackEval's `Kitti2DBox` rules).
+
+    For each scored class c, per frame: gt of c and of c's distractor classes are matched
+    (Hungarian, IoU >= 0.5) to tracker boxes of class c; tracker boxes matched to a distractor
+    gt box, or to a gt box marked 0 in the conf column (KITTI: occluded > 2 or truncated > 0),
+    are removed; unmatched tracker boxes at most `min_height` tall, or more than `ignore_ioa`
+    inside one ignored region (intersection over the tracker box's area, TrackEval's rule for
+    KITTI's DontCare and, here, DETRAC's ignored regions), are removed; then only gt of c not
+    marked 0 is scored.
+    """
+
+    name: str
+    classes: ClassMap
+    min_height: float = 0.0
+    ignore_ioa: float = 0.5
+    # The detection-averaged combination over the classes is the dataset's main score (its
+    # ignored regions count only class-wise). False (SYNTH): the main score stays the
+    # class-agnostic one of RULES, and per-class scores come beside it.
+    primary: bool = True
+
+
+# KITTI's minimum height (25 px, unmatched tracker boxes) is TrackEval's Kitti2DBox.min_height.
+CLASSWISE_RULES: dict[str, ClasswiseRules] = {
+    "SYNTH": ClasswiseRules("SYNTH", SYNTH_CLASS_MAP, primary=False),
+    "KITTI": ClasswiseRules("KITTI", KITTI_CLASS_MAP, min_height=25.0),
+    "DETRAC": ClasswiseRules("DETRAC", DETRAC_CLASS_MAP),
+}
+
+
+def register_rules(rules: EvalRules) -> None:
+    """Add (or, for a re-read dataset description, replace) a benchmark's rules."""
+    RULES[rules.name.upper()] = rules
+
+
+def register_classwise(rules: ClasswiseRules) -> None:
+    """Add (or, for a re-read dataset description, replace) a benchmark's class-wise rules."""
+    CLASSWISE_RULES[rules.name.upper()] = rules
+
+
+def classwise_rules_for(benchmark: str) -> ClasswiseRules:
+    try:
+        return CLASSWISE_RULES[benchmark.upper()]
+    except KeyError:
+        known = ", ".join(sorted(CLASSWISE_RULES))
+        raise ValueError(f"{benchmark!r} has no classes to score class by class; benchmarks "
+                         f"with classes: {known}") from None

@@ -7,6 +7,7 @@ from functools import cached_property
 from pathlib import Path, PureWindowsPath
 
 from .boxes import Boxes
+from .classes import ClassMap
 from .motfiles import read_detections
 from .rules import EvalRules
 from .seqinfo import SeqInfo
@@ -52,9 +53,34 @@ def check_sequence_name(name: str) -> str:
     return name
 
 
+@dataclass(frozen=True)
+class FrameFiles:
+    """Frames named other than MOTChallenge's img1/000001.jpg: frame f (1-based) is the file
+    `folder / f"{prefix}{f - 1 + first:0{digits}d}{suffix}"` (DETRAC: img00001.jpg, first 1;
+    KITTI: 000000.png, first 0)."""
+
+    folder: Path
+    prefix: str = ""
+    digits: int = 6
+    suffix: str = ".jpg"
+    first: int = 1
+
+    def path(self, frame: int) -> Path:
+        return self.folder / f"{self.prefix}{frame - 1 + self.first:0{self.digits}d}{self.suffix}"
+
+    def frame_of(self, path: Path) -> int | None:
+        """The frame a file in `folder` holds; None for a file not named like a frame."""
+        name = path.name
+        if not (name.startswith(self.prefix) and name.lower().endswith(self.suffix.lower())):
+            return None
+        number = name[len(self.prefix):len(name) - len(self.suffix)]
+        return int(number) + 1 - self.first if number.isdigit() else None
+
+
 @dataclass
 class Sequence:
-    """A loaded sequence. `path` is its folder (MOTChallenge layout) or its raw gt file (TRAF)."""
+    """A loaded sequence. `path` is its folder (MOTChallenge layout) or its raw gt file (TRAF,
+    DETRAC's XML, KITTI's label file)."""
 
     name: str
     benchmark: str
@@ -63,6 +89,12 @@ class Sequence:
     info: SeqInfo
     gt: Boxes | None
     rules: EvalRules
+    # The dataset's classes, where it has them (ids in gt.cls; detections and outputs use them).
+    classes: ClassMap | None = None
+    # Ignored regions (DETRAC's, KITTI's DontCare): frame (1-based) and box of each, or None.
+    ignored: Boxes | None = None
+    # Where the frames are when not in MOTChallenge's img1/ (see FrameFiles).
+    frame_files: FrameFiles | None = None
 
     @property
     def has_gt(self) -> bool:
@@ -80,7 +112,14 @@ class Sequence:
 
     @cached_property
     def images(self) -> list[Path]:
-        """Frames in img1/ (or seqinfo's imDir), sorted by name; empty if there are none."""
+        """Frames in img1/ (or seqinfo's imDir, or `frame_files`), sorted by name; empty if
+        there are none."""
+        if self.frame_files is not None:
+            folder = self.frame_files.folder
+            if not folder.is_dir():
+                return []
+            return sorted(p for p in folder.iterdir()
+                          if p.is_file() and self.frame_files.frame_of(p) is not None)
         if self.folder is None:
             return []
         image_dir = self.folder / self.info.im_dir
@@ -88,6 +127,14 @@ class Sequence:
             return []
         suffix = self.info.im_ext.lower()
         return sorted(p for p in image_dir.iterdir() if p.suffix.lower() == suffix and p.is_file())
+
+    def frame_of(self, path: Path) -> int:
+        """The 1-based frame an image of `images` holds (MOTChallenge: its number, 000001)."""
+        frame = self.frame_files.frame_of(path) if self.frame_files is not None else (
+            int(path.stem) if path.stem.isdigit() else None)
+        if frame is None:
+            raise ValueError(f"{path}: image names must be frame numbers (000001.jpg)")
+        return frame
 
     def det_files(self) -> list[str]:
         """Names of the detection files in det/, sorted."""

@@ -55,17 +55,23 @@ def frame_pairs(row_offsets: np.ndarray, col_offsets: np.ndarray) -> FramePairs:
     return FramePairs(offsets, rows, cols, n_rows, n_cols)
 
 
-def box_iou_pairs(a_xywh: np.ndarray, b_xywh: np.ndarray) -> np.ndarray:
+def _corners(boxes: np.ndarray, ltrb: bool) -> tuple[np.ndarray, ...]:
+    x0, y0 = boxes[:, 0], boxes[:, 1]
+    if ltrb:
+        return x0, y0, boxes[:, 2], boxes[:, 3]
+    return x0, y0, x0 + boxes[:, 2], y0 + boxes[:, 3]
+
+
+def box_iou_pairs(a_xywh: np.ndarray, b_xywh: np.ndarray, ltrb: bool = False) -> np.ndarray:
     """IoU of paired boxes a[k], b[k], with TrackEval's exact arithmetic.
 
     TrackEval (`_BaseDataset._calculate_box_ious`) converts to corners first and computes areas
     from the corners, x1 - x0 with x1 = x0 + w, which is not always w in floating point; so do we,
-    operation for operation, so that ties in the assignment break the same way.
+    operation for operation, so that ties in the assignment break the same way. `ltrb`: the
+    boxes are corners as a file gave them (KITTI), used as they are, as TrackEval does.
     """
-    ax0, ay0 = a_xywh[:, 0], a_xywh[:, 1]
-    ax1, ay1 = ax0 + a_xywh[:, 2], ay0 + a_xywh[:, 3]
-    bx0, by0 = b_xywh[:, 0], b_xywh[:, 1]
-    bx1, by1 = bx0 + b_xywh[:, 2], by0 + b_xywh[:, 3]
+    ax0, ay0, ax1, ay1 = _corners(a_xywh, ltrb)
+    bx0, by0, bx1, by1 = _corners(b_xywh, ltrb)
     inter = np.maximum(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0) * np.maximum(
         np.minimum(ay1, by1) - np.maximum(ay0, by0), 0
     )
@@ -79,23 +85,24 @@ def box_iou_pairs(a_xywh: np.ndarray, b_xywh: np.ndarray) -> np.ndarray:
 
 def _pair_iou_kernel(
     a_xywh: np.ndarray, b_xywh: np.ndarray, a_off: np.ndarray, b_off: np.ndarray,
-    offsets: np.ndarray, rows: np.ndarray, cols: np.ndarray, sim: np.ndarray,
+    offsets: np.ndarray, rows: np.ndarray, cols: np.ndarray, sim: np.ndarray, ltrb: bool,
 ) -> None:
-    """Fill rows, cols and IoU of every same-frame pair, with `box_iou_pairs`' arithmetic."""
+    """Fill rows, cols and IoU of every same-frame pair, with `box_iou_pairs`' arithmetic.
+    `ltrb`: the boxes are corners already (x1, y1 are read, not computed)."""
     eps = 2.220446049250313e-16
     for f in range(a_off.shape[0] - 1):
         k = offsets[f]
         for i in range(a_off[f], a_off[f + 1]):
             ax0 = a_xywh[i, 0]
             ay0 = a_xywh[i, 1]
-            ax1 = ax0 + a_xywh[i, 2]
-            ay1 = ay0 + a_xywh[i, 3]
+            ax1 = a_xywh[i, 2] if ltrb else ax0 + a_xywh[i, 2]
+            ay1 = a_xywh[i, 3] if ltrb else ay0 + a_xywh[i, 3]
             area_a = (ax1 - ax0) * (ay1 - ay0)
             for j in range(b_off[f], b_off[f + 1]):
                 bx0 = b_xywh[j, 0]
                 by0 = b_xywh[j, 1]
-                bx1 = bx0 + b_xywh[j, 2]
-                by1 = by0 + b_xywh[j, 3]
+                bx1 = b_xywh[j, 2] if ltrb else bx0 + b_xywh[j, 2]
+                by1 = b_xywh[j, 3] if ltrb else by0 + b_xywh[j, 3]
                 iw = min(ax1, bx1) - max(ax0, bx0)
                 ih = min(ay1, by1) - max(ay0, by0)
                 inter = max(iw, 0.0) * max(ih, 0.0)
@@ -116,18 +123,19 @@ _pair_iou = njit(cache=True, nogil=True)(_pair_iou_kernel) if njit else None
 
 def pair_ious(
     a_xywh: np.ndarray, b_xywh: np.ndarray, a_off: np.ndarray, b_off: np.ndarray,
-    use_numba: bool = True,
+    use_numba: bool = True, ltrb: bool = False,
 ) -> tuple[FramePairs, np.ndarray]:
     """Same-frame pairs of two frame-sorted box sets and their IoU, in one pass.
 
     The numba kernel avoids the dozen pair-sized temporaries of the numpy version (the scorer's
-    hot spot on crowded sequences); both give bit-identical IoU, which the tests check.
+    hot spot on crowded sequences); both give bit-identical IoU, which the tests check. `ltrb`:
+    both sets are corners (`Boxes.ltrb`), not x, y, w, h.
     """
     a_off = np.ascontiguousarray(a_off, dtype=np.int64)
     b_off = np.ascontiguousarray(b_off, dtype=np.int64)
     if not use_numba or _pair_iou is None:
         pairs = frame_pairs(a_off, b_off)
-        return pairs, box_iou_pairs(a_xywh[pairs.rows], b_xywh[pairs.cols])
+        return pairs, box_iou_pairs(a_xywh[pairs.rows], b_xywh[pairs.cols], ltrb)
     n_rows, n_cols = np.diff(a_off), np.diff(b_off)
     offsets = np.concatenate([[0], np.cumsum(n_rows * n_cols)]).astype(np.int64)
     total = int(offsets[-1])
@@ -137,6 +145,6 @@ def pair_ious(
     _pair_iou(
         np.ascontiguousarray(a_xywh, dtype=np.float64),
         np.ascontiguousarray(b_xywh, dtype=np.float64),
-        a_off, b_off, offsets, rows, cols, sim,
+        a_off, b_off, offsets, rows, cols, sim, bool(ltrb),
     )
     return FramePairs(offsets, rows, cols, n_rows, n_cols), sim
