@@ -77,6 +77,39 @@ def conflict_frames(
     return flagged
 
 
+def preprocessing_matches(
+    pairs: FramePairs, sim: np.ndarray, g_off: np.ndarray, t_off: np.ndarray,
+    frames: np.ndarray | None = None,
+) -> np.ndarray:
+    """The gt box matched to each tracker box (index into gt), -1 where unmatched.
+
+    TrackEval's preprocessing match: per frame, a Hungarian on the IoU with scores below
+    0.5 - eps set to 0, pairs scoring > eps kept. Only frames with conflicting candidates need
+    the Hungarian (`conflict_frames`). `frames` (bool per frame): match only there, for callers
+    that know elsewhere no match can matter; other frames' tracker boxes read -1.
+    """
+    n_gt, n_tracker = int(g_off[-1]), int(t_off[-1])
+    match = np.full(n_tracker, -1, np.int64)
+    candidate = sim >= MATCH_IOU - EPS
+    if not candidate.any():
+        return match
+    conflict = conflict_frames(pairs, candidate, n_gt, n_tracker)
+    if frames is not None:
+        conflict = conflict & frames
+    slot_frame = pairs.slot_frame
+    easy = candidate & ~conflict[slot_frame]  # disjoint candidates: the match itself
+    if frames is not None:
+        easy &= frames[slot_frame]
+    match[pairs.cols[easy]] = pairs.rows[easy]
+    for f in np.flatnonzero(conflict):
+        scores = pairs.block(sim, f).copy()
+        scores[scores < MATCH_IOU - EPS] = 0
+        rows, cols = linear_sum_assignment(-scores)
+        matched = scores[rows, cols] > EPS
+        match[t_off[f] + cols[matched]] = g_off[f] + rows[matched]
+    return match
+
+
 def _distractor_matches(gt: Boxes, tracker: Boxes, rules: EvalRules, length: int) -> np.ndarray:
     """Mask of tracker boxes matched (IoU >= 0.5, per-frame Hungarian) to distractor gt."""
     remove = np.zeros(len(tracker), bool)
@@ -86,23 +119,15 @@ def _distractor_matches(gt: Boxes, tracker: Boxes, rules: EvalRules, length: int
     g_off = frame_offsets(gt.frame, length)
     t_off = frame_offsets(tracker.frame, length)
     pairs, sim = pair_ious(gt.xywh, tracker.xywh, g_off, t_off)
-    candidate = sim >= MATCH_IOU - EPS
-    hit = candidate & is_distractor[pairs.rows]
+    hit = (sim >= MATCH_IOU - EPS) & is_distractor[pairs.rows]
     if not hit.any():
         return remove
-    conflict = conflict_frames(pairs, candidate, len(gt), len(tracker))
-    slot_frame = pairs.slot_frame
-    # Disjoint candidates: the match is the candidate itself.
-    easy = hit & ~conflict[slot_frame]
-    remove[pairs.cols[easy]] = True
-    for f in np.unique(slot_frame[hit & conflict[slot_frame]]):
-        scores = pairs.block(sim, f).copy()
-        scores[scores < MATCH_IOU - EPS] = 0
-        rows, cols = linear_sum_assignment(-scores)
-        matched = scores[rows, cols] > EPS
-        rows, cols = rows[matched], cols[matched]
-        dis = is_distractor[g_off[f] + rows]
-        remove[t_off[f] + cols[dis]] = True
+    # Only frames where a distractor is a candidate can remove anything.
+    frames = np.zeros(length, bool)
+    frames[pairs.slot_frame[hit]] = True
+    match = preprocessing_matches(pairs, sim, g_off, t_off, frames)
+    matched = match >= 0
+    remove[matched] = is_distractor[match[matched]]
     return remove
 
 
@@ -111,7 +136,7 @@ def _relabel(ids: np.ndarray) -> tuple[np.ndarray, int]:
     return inverse.astype(np.int64), len(unique)
 
 
-def _check_unique(boxes: Boxes, what: str, name: str) -> None:
+def check_unique(boxes: Boxes, what: str, name: str) -> None:
     """Refuse an id twice in one frame, naming the frame, the id and the rows it came from.
 
     Sorting (frame, id) pairs, rather than packing them into one int64 key, cannot overflow:
@@ -139,19 +164,38 @@ def scored_gt(gt: Boxes, rules: EvalRules) -> np.ndarray:
     return keep
 
 
-def prepare(gt: Boxes, tracker: Boxes, rules: EvalRules, length: int, name: str = "") -> SeqEval:
-    """Apply the benchmark's preprocessing and compute every same-frame IoU."""
-    for boxes, what in ((gt, "ground truth"), (tracker, "tracker output")):
-        if len(boxes) and (boxes.frame.min() < 1 or boxes.frame.max() > length):
-            raise ValueError(f"{name}: {what} has frames outside 1..{length}")
-        _check_unique(boxes, what, name)
-    if rules.distractor_classes:
-        tracker = tracker.select(~_distractor_matches(gt, tracker, rules, length))
-    gt = gt.select(scored_gt(gt, rules))
+def check_frames(boxes: Boxes, what: str, name: str, length: int) -> None:
+    """Refuse boxes outside frames 1..length: TrackEval refuses them too."""
+    if len(boxes) and (boxes.frame.min() < 1 or boxes.frame.max() > length):
+        raise ValueError(f"{name}: {what} has frames outside 1..{length}")
 
+
+def seq_eval(gt: Boxes, tracker: Boxes, length: int, name: str = "", ltrb: bool = False
+             ) -> SeqEval:
+    """The metrics' view of preprocessed boxes: every same-frame IoU, ids relabelled.
+
+    `ltrb`: IoU from `Boxes.ltrb` (a file's own corners, KITTI) rather than x, y, w, h.
+    """
     g_off = frame_offsets(gt.frame, length)
     t_off = frame_offsets(tracker.frame, length)
-    pairs, sim = pair_ious(gt.xywh, tracker.xywh, g_off, t_off)
+    if ltrb:
+        pairs, sim = pair_ious(gt.ltrb, tracker.ltrb, g_off, t_off, ltrb=True)
+    else:
+        pairs, sim = pair_ious(gt.xywh, tracker.xywh, g_off, t_off)
     gt_id, n_gt = _relabel(gt.id)
     tracker_id, n_tracker = _relabel(tracker.id)
     return SeqEval(name, length, gt_id, g_off, tracker_id, t_off, pairs, sim, n_gt, n_tracker)
+
+
+def prepare(gt: Boxes, tracker: Boxes, rules: EvalRules, length: int, name: str = "") -> SeqEval:
+    """Apply the benchmark's preprocessing and compute every same-frame IoU."""
+    for boxes, what in ((gt, "ground truth"), (tracker, "tracker output")):
+        check_frames(boxes, what, name, length)
+        check_unique(boxes, what, name)
+    if rules.distractor_classes:
+        tracker = tracker.select(~_distractor_matches(gt, tracker, rules, length))
+    gt = gt.select(scored_gt(gt, rules))
+    return seq_eval(gt, tracker, length, name)
+
+
+_check_unique = check_unique  # the name it had before the class-wise scorer shared it

@@ -10,6 +10,7 @@ import contextlib
 import io
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,17 @@ def summarize_trackeval(res: dict) -> dict[str, float | int]:
     }
 
 
+def _quiet_evaluator() -> Any:
+    """TrackEval's Evaluator, single process, printing and writing nothing."""
+    import trackeval  # noqa: PLC0415 - optional test extra
+
+    return trackeval.Evaluator({
+        "USE_PARALLEL": False, "PRINT_RESULTS": False, "PRINT_CONFIG": False,
+        "TIME_PROGRESS": False, "OUTPUT_SUMMARY": False, "OUTPUT_DETAILED": False,
+        "PLOT_CURVES": False, "OUTPUT_EMPTY_CLASSES": False,
+    })
+
+
 def trackeval_folder(
     rules: EvalRules, gt_root: Path, tracker_dir: Path, lengths: dict[str, int]
 ) -> dict[str, dict]:
@@ -50,11 +62,7 @@ def trackeval_folder(
     import trackeval  # noqa: PLC0415 - optional test extra
 
     quiet = {"PRINT_CONFIG": False}
-    evaluator = trackeval.Evaluator({
-        "USE_PARALLEL": False, "PRINT_RESULTS": False, "PRINT_CONFIG": False,
-        "TIME_PROGRESS": False, "OUTPUT_SUMMARY": False, "OUTPUT_DETAILED": False,
-        "PLOT_CURVES": False, "OUTPUT_EMPTY_CLASSES": False,
-    })
+    evaluator = _quiet_evaluator()
     tracker_dir = Path(tracker_dir)
     with tempfile.TemporaryDirectory() as out:
         dataset = trackeval.datasets.MotChallenge2DBox({
@@ -75,6 +83,73 @@ def trackeval_folder(
     if message != "Success":
         raise RuntimeError(f"TrackEval failed: {message}")
     return {seq: value["pedestrian"] for seq, value in per_tracker.items()}
+
+
+KITTI_SPLIT = "training"
+CLASS_AVERAGES = ("cls_comb_cls_av", "cls_comb_det_av")
+
+
+def trackeval_kitti_folder(
+    gt_root: Path, tracker_dir: Path, classes: list[str] | tuple[str, ...],
+    lengths: dict[str, int],
+) -> dict:
+    """Run TrackEval's Kitti2DBox (single process) on `<gt_root>/label_02/<SEQ>.txt` and
+    `<tracker_dir>/<SEQ>.txt` (tracker_dir: e.g. `<tracker>/data`), for `classes` in order.
+
+    The seqmap (`evaluate_tracking.seqmap.training`, rows `SEQ empty 000000 LENGTH`) is
+    written from `lengths` into a temporary GT folder beside a link to `label_02`, so
+    `gt_root` is read only. `should_classes_combine` is set on the dataset, so TrackEval's
+    own eval.py computes both class averages. Returns TrackEval's raw results:
+    `{"classes": {CLASS: {SEQ: res, "COMBINED_SEQ": res}}, "class_averages": {name: res}}`.
+    """
+    import trackeval  # noqa: PLC0415 - optional test extra
+
+    gt_root, tracker_dir = Path(gt_root).resolve(), Path(tracker_dir).resolve()
+    evaluator = _quiet_evaluator()
+    with tempfile.TemporaryDirectory() as tmp:
+        gt_folder = Path(tmp) / "gt"
+        gt_folder.mkdir()
+        (gt_folder / "label_02").symlink_to(gt_root / "label_02", target_is_directory=True)
+        (gt_folder / f"evaluate_tracking.seqmap.{KITTI_SPLIT}").write_text("".join(
+            f"{seq} empty 000000 {length:06d}\n" for seq, length in lengths.items()))
+        dataset = trackeval.datasets.Kitti2DBox({
+            "GT_FOLDER": str(gt_folder), "TRACKERS_FOLDER": str(tracker_dir.parent),
+            "TRACKERS_TO_EVAL": [tracker_dir.name], "TRACKER_SUB_FOLDER": "",
+            "OUTPUT_FOLDER": str(Path(tmp) / "out"), "SPLIT_TO_EVAL": KITTI_SPLIT,
+            "CLASSES_TO_EVAL": list(classes), "PRINT_CONFIG": False,
+        })
+        dataset.should_classes_combine = True  # eval.py then adds cls_comb_cls_av, _det_av
+        quiet = {"PRINT_CONFIG": False}
+        metrics = [
+            trackeval.metrics.HOTA(),
+            trackeval.metrics.CLEAR(quiet),
+            trackeval.metrics.Identity(quiet),
+        ]
+        with contextlib.redirect_stdout(io.StringIO()):
+            results, messages = evaluator.evaluate([dataset], metrics)
+    message = messages["Kitti2DBox"][tracker_dir.name]
+    if message != "Success":
+        raise RuntimeError(f"TrackEval failed: {message}")
+    res = results["Kitti2DBox"][tracker_dir.name]
+    return {
+        "classes": {c: {seq: value[c] for seq, value in res.items()} for c in classes},
+        "class_averages": {key: res["COMBINED_SEQ"][key] for key in CLASS_AVERAGES},
+    }
+
+
+def summarize_trackeval_kitti(result: dict) -> dict:
+    """`trackeval_kitti_folder`'s result in `ClasswiseScores.to_json()`'s terms (TrackEval has
+    no per-sequence rows over classes: no top-level "sequences")."""
+    classes = {}
+    for cls, per_seq in result["classes"].items():
+        classes[cls] = {
+            "sequences": {seq: summarize_trackeval(r) for seq, r in per_seq.items()
+                          if seq != "COMBINED_SEQ"},
+            "combined": summarize_trackeval(per_seq["COMBINED_SEQ"]),
+        }
+    averages = {k: summarize_trackeval(v) for k, v in result["class_averages"].items()}
+    return {"combined": averages["cls_comb_det_av"], "classes": classes,
+            "class_averages": averages}
 
 
 def _write_boxes(path: Path, rows: np.ndarray) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from roadtrack.harness.scoring.evaldata import SeqEval, conflict_frames, frame_offsets_of
-from roadtrack.harness.scoring.metrics.base import Metric, Raw
+from roadtrack.harness.scoring.metrics.base import Final, Metric, Raw
 from roadtrack.harness.scoring.similarity import EPS
 from roadtrack.harness.scoring.sums import framewise_totals
 
@@ -68,6 +68,10 @@ def clear_matches(seq: SeqEval, threshold: float = 0.5) -> np.ndarray:
 class CLEAR(Metric):
     name = "CLEAR"
     summed_fields = ("TP", "FN", "FP", "IDSW", "MT", "PT", "ML", "Frag", "MOTP_sum")
+    integer_fields = ("TP", "FN", "FP", "IDSW", "MT", "PT", "ML", "Frag")
+    # TrackEval's MOTA, MOTP, MODA, CLR_Re, CLR_Pr, and the paper's MOTA without FP.
+    float_fields = ("MOTA", "MOTP", "MODA", "MOTA_noFP", "Recall", "Precision")
+    reported_counts = ("MT", "PT", "ML", "FP", "FN", "IDSW", "Frag", "TP")
 
     def __init__(self, threshold: float = 0.5) -> None:
         self.threshold = threshold
@@ -121,19 +125,24 @@ class CLEAR(Metric):
         local_col = tracker_idx - seq.tracker_offsets[frame]
         return seq.pairs.offsets[frame] + local_row * seq.pairs.n_cols[frame] + local_col
 
-    def summarize(self, raw: Raw) -> dict[str, float | int]:
+    def final(self, raw: Raw) -> Final:
         tp, fn, fp, idsw = raw["TP"], raw["FN"], raw["FP"], raw["IDSW"]
         gt = max(1.0, tp + fn)
-        empty = raw.get("empty", False)
-        return {
-            "MOTA": 0.0 if empty else 100 * ((tp - fp - idsw) / gt),
-            "MOTP": 0.0 if empty else 100 * (raw["MOTP_sum"] / max(1.0, tp)),
-            "MODA": 0.0 if empty else 100 * ((tp - fp) / gt),
-            "MOTA_noFP": 0.0 if empty else 100 * ((tp - idsw) / gt),
-            "Recall": 0.0 if empty else 100 * (tp / gt),
-            "Precision": 0.0 if empty else 100 * (tp / max(1.0, tp + fp)),
-            "MT": int(raw["MT"]), "PT": int(raw["PT"]), "ML": int(raw["ML"]),
-            "FP": int(fp), "FN": int(fn), "IDSW": int(idsw), "Frag": int(raw["Frag"]),
-            "TP": int(tp),
-        }
+        out: Final = {f: int(raw[f]) for f in self.integer_fields}
+        if raw.get("empty", False):  # TrackEval returns before deriving these: they read 0
+            out.update(dict.fromkeys(self.float_fields, 0.0))
+            return out
+        out.update({
+            "MOTA": (tp - fp - idsw) / gt,
+            "MOTP": raw["MOTP_sum"] / max(1.0, tp),
+            "MODA": (tp - fp) / gt,
+            "MOTA_noFP": (tp - idsw) / gt,
+            "Recall": tp / gt,
+            "Precision": tp / max(1.0, tp + fp),
+        })
+        return out
 
+    def report(self, final: Final) -> dict[str, float | int]:
+        out: dict[str, float | int] = {f: 100 * float(final[f]) for f in self.float_fields}
+        out.update({f: int(final[f]) for f in self.reported_counts})
+        return out

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from roadtrack.harness.scoring.evaldata import SeqEval, conflict_frames, frame_offsets_of
-from roadtrack.harness.scoring.metrics.base import Metric, Raw, sequential_sum
+from roadtrack.harness.scoring.metrics.base import Final, Metric, Raw, sequential_sum
 from roadtrack.harness.scoring.similarity import EPS
 from roadtrack.harness.scoring.sums import framewise_totals
 
@@ -65,6 +65,10 @@ def hota_matches(seq: SeqEval) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class HOTA(Metric):
     name = "HOTA"
     summed_fields = ("HOTA_TP", "HOTA_FN", "HOTA_FP")
+    integer_fields = summed_fields  # per-alpha arrays, summed over classes
+    # Per-alpha arrays (reported as their mean), then TrackEval's scalar float fields.
+    array_fields = ("HOTA", "DetA", "AssA", "LocA", "DetRe", "DetPr", "AssRe", "AssPr")
+    float_fields = (*array_fields, "HOTA(0)", "LocA(0)")
 
     def evaluate(self, seq: SeqEval) -> Raw:
         k = len(ALPHAS)
@@ -114,7 +118,7 @@ class HOTA(Metric):
         out["LocA"] = np.maximum(1e-10, loc) / np.maximum(1e-10, out["HOTA_TP"])
         return out
 
-    def summarize(self, raw: Raw) -> dict[str, float | int]:
+    def final(self, raw: Raw) -> Final:
         tp, fn, fp = raw["HOTA_TP"], raw["HOTA_FN"], raw["HOTA_FP"]
         det_re = tp / np.maximum(1, tp + fn)
         det_pr = tp / np.maximum(1, tp + fp)
@@ -123,14 +127,13 @@ class HOTA(Metric):
         if raw.get("empty", False):  # TrackEval returns before deriving these
             det_re = det_pr = det_a = hota = np.zeros_like(tp)
         return {
-            "HOTA": 100 * float(np.mean(hota)),
-            "DetA": 100 * float(np.mean(det_a)),
-            "AssA": 100 * float(np.mean(raw["AssA"])),
-            "LocA": 100 * float(np.mean(raw["LocA"])),
-            "DetRe": 100 * float(np.mean(det_re)),
-            "DetPr": 100 * float(np.mean(det_pr)),
-            "AssRe": 100 * float(np.mean(raw["AssRe"])),
-            "AssPr": 100 * float(np.mean(raw["AssPr"])),
-            "HOTA(0)": 100 * float(hota[0]),
-            "LocA(0)": 100 * float(raw["LocA"][0]),
+            "HOTA_TP": tp, "HOTA_FN": fn, "HOTA_FP": fp,
+            "HOTA": hota, "DetA": det_a, "AssA": raw["AssA"], "LocA": raw["LocA"],
+            "DetRe": det_re, "DetPr": det_pr, "AssRe": raw["AssRe"], "AssPr": raw["AssPr"],
+            "HOTA(0)": hota[0], "LocA(0)": raw["LocA"][0],
         }
+
+    def report(self, final: Final) -> dict[str, float | int]:
+        out = {f: 100 * float(np.mean(final[f])) for f in self.array_fields}
+        out.update({f: 100 * float(final[f]) for f in ("HOTA(0)", "LocA(0)")})
+        return out

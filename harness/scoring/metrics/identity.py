@@ -11,12 +11,14 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from roadtrack.harness.scoring.evaldata import SeqEval
-from roadtrack.harness.scoring.metrics.base import Metric, Raw
+from roadtrack.harness.scoring.metrics.base import Final, Metric, Raw
 
 
 class Identity(Metric):
     name = "Identity"
     summed_fields = ("IDTP", "IDFN", "IDFP")
+    integer_fields = ("IDTP", "IDFN", "IDFP")
+    float_fields = ("IDF1", "IDP", "IDR")
 
     def __init__(self, threshold: float = 0.5) -> None:
         self.threshold = threshold
@@ -38,14 +40,16 @@ class Identity(Metric):
             "IDFP": seq.num_tracker_dets - idtp,
         }
 
-    def summarize(self, raw: Raw) -> dict[str, float | int]:
+    def final(self, raw: Raw) -> Final:
         tp, fn, fp = raw["IDTP"], raw["IDFN"], raw["IDFP"]
         return {
-            "IDF1": 100 * (tp / max(1.0, tp + 0.5 * fp + 0.5 * fn)),
-            "IDP": 100 * (tp / max(1.0, tp + fp)),
-            "IDR": 100 * (tp / max(1.0, tp + fn)),
-            "IDTP": int(tp),
-            "IDFN": int(fn),
-            "IDFP": int(fp),
+            "IDF1": tp / max(1.0, tp + 0.5 * fp + 0.5 * fn),
+            "IDP": tp / max(1.0, tp + fp),
+            "IDR": tp / max(1.0, tp + fn),
+            "IDTP": int(tp), "IDFN": int(fn), "IDFP": int(fp),
         }
 
+    def report(self, final: Final) -> dict[str, float | int]:
+        out: dict[str, float | int] = {f: 100 * float(final[f]) for f in self.float_fields}
+        out.update({f: int(final[f]) for f in self.integer_fields})
+        return out
