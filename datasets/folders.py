@@ -57,18 +57,31 @@ def split_of(path: Path) -> str:
     return "train" if (path / "gt").exists() else "test"
 
 
-def _held(folder: Path, raw_suffix: str | None) -> int:
+def _raw_in(folder: Path, raw_suffix: str | None, raw_subdir: str | None) -> dict[str, Path]:
+    """The raw gt files of a split folder: in its `raw_subdir` (KITTI's label_02/) if it has
+    one with any, else in the folder itself."""
+    if not raw_suffix:
+        return {}
+    if raw_subdir and (folder / raw_subdir).is_dir():
+        raw = raw_files(folder / raw_subdir, raw_suffix)
+        if raw:
+            return raw
+    return raw_files(folder, raw_suffix)
+
+
+def _held(folder: Path, raw_suffix: str | None, raw_subdir: str | None = None) -> int:
     """How many sequences `folder` holds: sequence folders, else raw files."""
     dirs = sum(looks_like_sequence(p) for p in sequence_dirs(folder))
-    return dirs or (len(raw_files(folder, raw_suffix)) if raw_suffix else 0)
+    return dirs or len(_raw_in(folder, raw_suffix, raw_subdir))
 
 
-def _below(folder: Path, raw_suffix: str | None, depth: int = 2) -> list[tuple[Path, int]]:
+def _below(folder: Path, raw_suffix: str | None, depth: int = 2,
+           raw_subdir: str | None = None) -> list[tuple[Path, int]]:
     """Subfolders (up to `depth` levels down) that hold sequences, with how many."""
     found, level = [], [folder]
     for _ in range(depth):
         level = [d for parent in level for d in sequence_dirs(parent)]
-        found += [(d, n) for d in level if (n := _held(d, raw_suffix))]
+        found += [(d, n) for d in level if (n := _held(d, raw_suffix, raw_subdir))]
         if found:
             break
     return found
@@ -84,10 +97,13 @@ def _rank(benchmark: str, candidates: list[tuple[Path, int]]) -> list[tuple[Path
 def no_sequences_error(
     folder: Path, benchmark: str, raw_suffix: str | None = None,
     other_raw: dict[str, str] | None = None, option: str | None = None,
+    raw_subdir: str | None = None,
 ) -> DataError:
     """Why `folder` holds no sequences of `benchmark`, naming the likely fix."""
     use = f"use {option} " if option else "use "
-    expected = "<SEQ>/gt/gt.txt folders" + (f" or <SEQ>{raw_suffix} files" if raw_suffix else "")
+    raw = f"{raw_subdir}/<SEQ>{raw_suffix} or <SEQ>{raw_suffix}" if raw_subdir else \
+        f"<SEQ>{raw_suffix}"
+    expected = "<SEQ>/gt/gt.txt folders" + (f" or {raw} files" if raw_suffix else "")
     message = f"no sequences here (expected {expected})"
     if looks_like_sequence(folder):
         return DataError(folder, f"{message}; this is the folder of one sequence: "
@@ -96,7 +112,7 @@ def no_sequences_error(
         if raw_files(folder, suffix):
             return DataError(folder, f"{message}; it holds {other} raw gt files (<SEQ>{suffix}): "
                                      f"score them with the {other} benchmark")
-    ranked = _rank(benchmark, _below(folder, raw_suffix))
+    ranked = _rank(benchmark, _below(folder, raw_suffix, raw_subdir=raw_subdir))
     if ranked:
         (best, count), rest = ranked[0], ranked[1:4]
         message += f"; {best} holds {count} sequences: {use}{best}"
@@ -127,15 +143,17 @@ class FolderSequences:
 def find_sources(
     folder: Path, benchmark: str, raw_suffix: str | None = None,
     other_raw: dict[str, str] | None = None, option: str | None = None,
+    raw_subdir: str | None = None,
 ) -> dict[str, Path]:
-    """name -> source for a split folder: its sequence folders, else its raw gt files."""
+    """name -> source for a split folder: its sequence folders, else its raw gt files (in its
+    `raw_subdir`, where the dataset keeps them there, else in the folder itself)."""
     if not folder.is_dir():
         state = "is not a folder" if folder.exists() else "no such folder"
         raise DataError(folder, f"{state}: expected a split folder of sequences")
     dirs = sequence_dirs(folder)
     if any(looks_like_sequence(d) for d in dirs):
         return {d.name: d for d in dirs}
-    raw = raw_files(folder, raw_suffix) if raw_suffix else {}
+    raw = _raw_in(folder, raw_suffix, raw_subdir)
     if raw:
         return raw
-    raise no_sequences_error(folder, benchmark, raw_suffix, other_raw, option)
+    raise no_sequences_error(folder, benchmark, raw_suffix, other_raw, option, raw_subdir)

@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from .boxes import Boxes
+from .classes import MOT_CLASS_MAP, SYNTH_CLASS_MAP
 from .folders import sequence_dirs
 from .motfiles import read_detections, read_gt
 from .rules import rules_for
@@ -41,6 +42,8 @@ KNOWN_TEST_SEQUENCES: dict[str, frozenset[str]] = {
     "MOT20": frozenset(f"MOT20-{n}" for n in ("04", "06", "07", "08")),
 }
 CLASS_BENCHMARKS = ("MOT16", "MOT17", "MOT20")  # gt must have the 9-column class layout
+# The class map of a benchmark's gt class column (MOT15 and TRAF have none).
+CLASS_MAPS = {**dict.fromkeys(CLASS_BENCHMARKS, MOT_CLASS_MAP), "SYNTH": SYNTH_CLASS_MAP}
 
 
 def known_test_sequences(benchmark: str) -> frozenset[str]:
@@ -160,4 +163,4 @@ def load_sequence(
         info = infer_seqinfo(
             path.name, [gt, *_read_all_detections(path)], images, fps, benchmark=bench
         )
-    return Sequence(path.name, bench, split, path, info, gt, rules)
+    return Sequence(path.name, bench, split, path, info, gt, rules, CLASS_MAPS.get(bench))

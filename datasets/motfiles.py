@@ -31,7 +31,7 @@ GT_LAYOUT = (
     "or frame, id, x, y, w, h, conf, -1, -1, -1 (10, MOT15)"
 )
 DET_LAYOUT = "frame, -1, x, y, w, h, score[, class or -1, -1, -1, ...]"
-RESULT_LAYOUT = "frame, id, x, y, w, h[, conf, -1, -1, -1]"
+RESULT_LAYOUT = "frame, id, x, y, w, h[, conf, class, -1, -1]"
 FRAME_AND_ID = {0: "frame", 1: "id"}
 
 # A tracker output holds at most this many boxes a frame, each on a line of at most this many
@@ -160,8 +160,11 @@ def read_detections(path: str | Path, length: int | None = None) -> Boxes:
     )
 
 
-def read_results(path: str | Path, length: int | None = None) -> Boxes:
+def read_results(path: str | Path, length: int | None = None, classes: bool = False) -> Boxes:
     """A tracker's output for one sequence. An empty file is valid: the tracker found nobody.
+
+    `classes`: read the 8th value as the box's class (class-wise scoring); otherwise it is
+    MOT15's world x, never looked at, and every class is -1.
 
     With `length`, a file larger than such a sequence can hold (`_check_size`) is refused from
     its size alone: a stray or sparse multi-GB file would otherwise cost minutes and many GB.
@@ -178,25 +181,44 @@ def read_results(path: str | Path, length: int | None = None) -> Boxes:
     _check_sizes(table)
     check_unique_ids(table, frames, ids, "tracker output")
     conf = np.where(table.ncols > 6, v[:, 6], 1.0) if len(v) else np.zeros(0)
+    cls = _result_classes(table) if classes else np.full(len(v), -1, np.int64)
     return Boxes.sorted_by_frame(
-        frame=frames, id=ids, xywh=v[:, 2:6], conf=conf, row=np.arange(len(v)),
+        frame=frames, id=ids, xywh=v[:, 2:6], conf=conf, cls=cls, row=np.arange(len(v)),
     )
 
 
-def write_results(path: str | Path, boxes: Boxes) -> None:
-    """Write a tracker output `frame,id,x,y,w,h,conf,-1,-1,-1` that TrackEval reads unchanged.
+def _result_classes(table: Table) -> np.ndarray:
+    """The class column (8th) of a result file: -1 where absent; else a whole number >= -1."""
+    v = table.values
+    if not len(v):
+        return np.zeros(0, np.int64)
+    cls = np.where(table.ncols > 7, v[:, 7] if v.shape[1] > 7 else -1.0, -1.0)
+    bad = _first(~np.isfinite(cls) | (cls != np.round(cls)) | (cls < -1))
+    if bad is not None:
+        raise DataError(table.path, f"class (8th value) must be a whole number >= -1 (-1: none), "
+                        f"got {cls[bad]!r}", table.line_of(bad))
+    return cls.astype(np.int64)
 
-    Written to a temporary file, then renamed, so an interrupted run never leaves half a file.
-    Frames and ids are written exactly: through float64 (fast) only where that cannot round.
+
+def write_results(path: str | Path, boxes: Boxes) -> None:
+    """Write a tracker output `frame,id,x,y,w,h,conf,class,-1,-1` that TrackEval reads unchanged.
+
+    The class (the MOTChallenge class column, -1 for none) is each track's dataset class, for
+    class-wise scoring. Written to a temporary file, then renamed, so an interrupted run never
+    leaves half a file. Frames and ids are written exactly: through float64 (fast) only where
+    that cannot round.
     """
-    fmt = "%d,%d,%.3f,%.3f,%.3f,%.3f,%.6g,-1,-1,-1"
+    fmt = "%d,%d,%.3f,%.3f,%.3f,%.3f,%.6g,%d,-1,-1"
     text = io.StringIO()
     if len(boxes) == 0 or max(np.abs(boxes.frame).max(), np.abs(boxes.id).max()) < 2**52:
-        np.savetxt(text, np.column_stack([boxes.frame, boxes.id, boxes.xywh, boxes.conf]), fmt=fmt)
+        np.savetxt(text, np.column_stack([boxes.frame, boxes.id, boxes.xywh, boxes.conf,
+                                          boxes.cls]), fmt=fmt)
     else:  # a record array keeps int64 columns (three times slower)
         rows = np.empty(len(boxes), [("frame", np.int64), ("id", np.int64)]
-                        + [(c, np.float64) for c in ("x", "y", "w", "h", "conf")])
+                        + [(c, np.float64) for c in ("x", "y", "w", "h", "conf")]
+                        + [("cls", np.int64)])
         rows["frame"], rows["id"], rows["conf"] = boxes.frame, boxes.id, boxes.conf
+        rows["cls"] = boxes.cls
         for k, c in enumerate(("x", "y", "w", "h")):
             rows[c] = boxes.xywh[:, k]
         np.savetxt(text, rows, fmt=fmt)

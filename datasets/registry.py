@@ -1,11 +1,13 @@
-"""Datasets by name (mot15, mot16, mot17, mot20, traf) and where the data root is.
+"""Datasets by name (mot15, mot16, mot17, mot20, traf, detrac, kitti) and where the data root is.
 
 Each dataset is a small class; defining a subclass with a `name` registers it, so adding a
 dataset is one class in one module and nothing else to edit. Defining it also makes its `load`
 and `has_sequence` refuse a sequence name that is a path (`../x`) before anything is read.
 `open_folder(benchmark, folder)` finds the sequences of a folder a user names directly (the
 scorer's gt root), through the same adapters, so nothing outside datasets/ reads a layout
-itself.
+itself. A user's own dataset is a description, not a class (datasets/described.py): found by
+`get_dataset(name, root)` in `<root>/*/dataset.yaml`, or registered from a config's inline
+description (`register_description`), and then known by name like a built-in one.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from . import folders, mot, traf
+from . import detrac, folders, kitti, mot, traf
 from .sequence import Sequence, check_sequence_name, check_split
 from .textio import DataError
 
@@ -42,7 +44,9 @@ class Dataset:
     name: ClassVar[str] = ""
     benchmark: ClassVar[str] = ""  # the rules' name; also its folder in MOTChallenge layout
     raw_suffix: ClassVar[str | None] = None  # a folder of `<SEQ><suffix>` raw gt files is a split
+    raw_subdir: ClassVar[str | None] = None  # ... also a folder that has them in this subfolder
     needs_data_root: ClassVar[bool] = True  # False: generated, runs without any data root
+    needs_detections: ClassVar[bool] = True  # False: det/ is optional (`verify` notes it)
     _registry: ClassVar[dict[str, type[Dataset]]] = {}
 
     def __init_subclass__(cls, **kwargs: object) -> None:
@@ -80,6 +84,7 @@ class Dataset:
         check_sequence_name(name)  # subclasses' own are wrapped in __init_subclass__
         return name in self.sequences(root, split)
 
+
     def available(self, root: str | Path) -> bool:
         """True if at least one sequence of this dataset is under `root` (never raises)."""
         try:
@@ -90,6 +95,16 @@ class Dataset:
             )
         except DataError:
             return False
+
+    def check(self, seq: Sequence) -> list[str]:
+        """Problems of a loaded sequence by the dataset's own rules, for `verify` (a
+        described dataset's: ignored regions outside the frame)."""
+        return []
+
+    def check_all(self, root: str | Path, split: str, names: list[str]) -> list[str]:
+        """Problems of the sequences together, for `verify` (a described dataset's: a scored
+        class with no gt box)."""
+        return []
 
     def _has_split(self, root: str | Path, split: str) -> bool:
         raise NotImplementedError
@@ -177,15 +192,85 @@ class TRAF(Dataset):
         return traf.load_raw(path)[0] if path.is_file() else super().load_source(path)
 
 
-def dataset_names() -> list[str]:
-    return sorted(Dataset._registry)
+class DETRAC(Dataset):
+    """UA-DETRAC: one XML annotation file a sequence, its frames in a folder beside it."""
+
+    name = "detrac"
+    benchmark = detrac.BENCHMARK
+    raw_suffix = detrac.RAW_SUFFIX
+
+    def describe(self) -> str:
+        return ("DETRAC: UA-DETRAC vehicles (car, van, bus, others), ignored regions, 25 fps "
+                "(<root>/DETRAC/<split>/<SEQ>.xml, frames in <root>/DETRAC/<split>/<SEQ>/)")
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        return detrac.list_sequences(root, split)
+
+    def load(
+        self, root: str | Path, name: str, split: str = "train", fps: float | None = None
+    ) -> Sequence:
+        return detrac.load_sequence(detrac.find_sequence(root, split, name), split, fps=fps)
+
+    def has_sequence(self, root: str | Path, name: str, split: str = "train") -> bool:
+        path = detrac.split_dir(root, split) / f"{name}{detrac.RAW_SUFFIX}"
+        return path.is_file() or detrac.image_dir(path).is_dir()
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        return detrac.split_dir(root, split).is_dir()
+
+    def load_source(self, path: Path) -> Sequence:
+        return detrac.load_sequence(path)
+
+
+
+class KITTI(Dataset):
+    """KITTI tracking: label_02/<SEQ>.txt and image_02/<SEQ>/ under training/ and testing/."""
+
+    name = "kitti"
+    benchmark = kitti.BENCHMARK
+    raw_suffix = kitti.RAW_SUFFIX
+    raw_subdir = kitti.LABEL_DIR
+
+    def describe(self) -> str:
+        return ("KITTI: KITTI tracking, cars and pedestrians scored, DontCare regions, 10 fps "
+                "(<root>/KITTI/training/label_02/<SEQ>.txt, images in "
+                "<root>/KITTI/training/image_02/<SEQ>/; test: testing/)")
+
+    def sequences(self, root: str | Path, split: str = "train") -> list[str]:
+        return kitti.list_sequences(root, split)
+
+    def load(
+        self, root: str | Path, name: str, split: str = "train", fps: float | None = None
+    ) -> Sequence:
+        return kitti.load_sequence(kitti.find_sequence(root, split, name), split, fps=fps)
+
+    def has_sequence(self, root: str | Path, name: str, split: str = "train") -> bool:
+        path = kitti.split_dir(root, split) / kitti.LABEL_DIR / f"{name}{kitti.RAW_SUFFIX}"
+        return path.is_file() or kitti.image_dir(path).is_dir()
+
+    def _has_split(self, root: str | Path, split: str) -> bool:
+        return kitti.split_dir(root, split).is_dir()
+
+    def load_source(self, path: Path) -> Sequence:
+        return kitti.load_sequence(path)
+
+
+
+def dataset_names(root: str | Path | None = None) -> list[str]:
+    """The built-in datasets, the described ones registered in this process, and (with a
+    `root`) those described by `<root>/*/dataset.yaml`."""
+    names = set(Dataset._registry) | set(_described.registered())
+    if root is not None:
+        names |= set(_described.scan(root).found)
+    return sorted(names)
 
 
 class _Registered(Mapping[str, Dataset]):
-    """Read-only view name -> dataset instance; always up to date with the registry."""
+    """Read-only view name -> dataset instance; always up to date with the registry (the
+    described datasets registered in this process included)."""
 
     def __getitem__(self, name: str) -> Dataset:
-        if name.lower() not in Dataset._registry:
+        if name.lower() not in dataset_names():
             raise KeyError(name)
         return get_dataset(name)
 
@@ -193,18 +278,75 @@ class _Registered(Mapping[str, Dataset]):
         return iter(dataset_names())
 
     def __len__(self) -> int:
-        return len(Dataset._registry)
+        return len(dataset_names())
 
 
 DATASETS: Mapping[str, Dataset] = _Registered()
 
 
-def get_dataset(name: str) -> Dataset:
-    """The dataset registered as `name` (case-insensitive)."""
+def get_dataset(name: str, root: str | Path | None = None) -> Dataset:
+    """The dataset registered as `name` (case-insensitive): a built-in one, else a described
+    one (inline in the config, else `<root>/*/dataset.yaml` whose name it is, else one
+    registered before). A dataset.yaml that cannot be read raises its DataError."""
     cls = Dataset._registry.get(name.lower())
-    if cls is None:
-        raise ValueError(f"unknown dataset {name!r}; known: {', '.join(dataset_names())}")
-    return cls()
+    if cls is not None:
+        return cls()
+    described = _described.find(name, root)
+    if described is not None:
+        return described
+    raise ValueError(_unknown(name, root))
+
+
+def _unknown(name: str, root: str | Path | None) -> str:
+    """'unknown dataset ...; known: <built-in>; described: ...' and where one would be."""
+    text = f"unknown dataset {name!r}; known: {', '.join(sorted(Dataset._registry))}"
+    found = sorted(set(_described.registered())
+                   | (set(_described.scan(root).found) if root is not None else set()))
+    if found:
+        text += f"; described: {', '.join(found)}"
+    unreadable = _described.broken()
+    if unreadable:
+        text += "; not read: " + "; ".join(str(e) for e in unreadable.values())
+    where = root if root is not None else "<data root>"
+    return (text + f"; a dataset of your own is described by {where}/<NAME>/"
+            f"{_described.DESCRIPTION_FILE} (docs/datasets.md)")
+
+
+def register_description(description: _described.Description) -> Dataset:
+    """Make a described dataset known by its name (a config's inline description)."""
+    return _described.register(description)
+
+
+def discover(root: str | Path | None) -> None:
+    """Register the datasets described under `root` (None or missing: none), so that config
+    checks that know no data root (`dataset: <name>`) find them."""
+    _described.discover(root)
+
+
+def scan_descriptions(root: str | Path) -> _described.Scan:
+    """The descriptions under `root`: found by name, and those that cannot be read."""
+    return _described.scan(root)
+
+
+def forget_descriptions() -> None:
+    """Forget every described dataset of this process (tests)."""
+    _described.forget()
+
+
+def find_benchmark(benchmark: str, folder: str | Path | None = None) -> Dataset:
+    """The dataset of `benchmark`: a built-in one, else a described one (registered, or
+    described beside the split `folder` a user names: `<folder>/../dataset.yaml`). Call it
+    before `rules_for(benchmark)` where the benchmark may be described (`harness score`)."""
+    cls = Dataset._registry.get(benchmark.lower())
+    if cls is not None:
+        return cls()
+    described = _described.find_benchmark(benchmark, folder)
+    if described is not None:
+        return described
+    builtin = ", ".join(sorted(c.benchmark for c in Dataset._registry.values()))
+    raise ValueError(f"unknown benchmark {benchmark!r}; known: {builtin}; a benchmark of "
+                     f"your own is described by <root>/{benchmark.upper()}/"
+                     f"{_described.DESCRIPTION_FILE} (docs/datasets.md)")
 
 
 def open_folder(
@@ -215,14 +357,18 @@ def open_folder(
     A folder without any raises a DataError naming the likely fix (`option`, e.g. "--gt-root",
     is how the caller's user names this folder).
     """
-    dataset = get_dataset(benchmark)
+    dataset = find_benchmark(benchmark, folder)
+    # Another dataset's raw files, to name in the error; one kept in a subfolder of its own
+    # (KITTI's label_02/ of plain .txt files) only where the folder is that subfolder.
     other_raw = {
         d.benchmark: d.raw_suffix
         for d in map(get_dataset, dataset_names())
         if d.raw_suffix and d.name != dataset.name
+        and (d.raw_subdir is None or Path(folder).name == d.raw_subdir)
     }
     sources = folders.find_sources(
-        Path(folder), dataset.benchmark, dataset.raw_suffix, other_raw, option
+        Path(folder), dataset.benchmark, dataset.raw_suffix, other_raw, option,
+        dataset.raw_subdir,
     )
     return folders.FolderSequences(dataset.benchmark, Path(folder), sources, dataset.load_source)
 
@@ -260,4 +406,5 @@ def resolve_data_root(
     return path
 
 
+from . import described as _described  # noqa: E402  datasets of one's own
 from .synth import dataset as _synth  # noqa: E402,F401  registers "synth"

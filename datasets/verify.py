@@ -40,6 +40,11 @@ class SequenceReport:
     density_max: int | None = None
     detections: dict[str, int] = field(default_factory=dict)  # det file -> boxes
     images: int = 0  # frames present in img1/ (0: none)
+    # Datasets with classes and ignored regions (DETRAC, KITTI); None (and left out of the
+    # JSON and the table) for the others.
+    classes: dict[str, int] | None = None  # class name -> gt boxes (every gt row)
+    ignored_regions: int | None = None  # ignored-region boxes over all frames (DETRAC's
+    # regions hold in every frame, so each counts once a frame, as the scorer sees them)
     problems: list[str] = field(default_factory=list)  # what makes it unusable as it is
     notices: list[str] = field(default_factory=list)  # guesses and repairs made (DataWarnings)
 
@@ -59,7 +64,12 @@ def scored_gt(gt: Boxes, rules: EvalRules) -> Boxes:
     return gt.select(keep)
 
 
-def _describe_sequence(report: SequenceReport, seq: Sequence) -> None:
+NO_DETECTIONS = "no detections (det/*.txt)"
+
+
+def _describe_sequence(report: SequenceReport, seq: Sequence, images: int = 0) -> None:
+    """Fill `report` from `seq`; `images` counts the frames of a raw-file sequence that has
+    them somewhere else (DETRAC, KITTI)."""
     info = seq.info
     report.frames, report.width, report.height, report.fps = (
         info.length,
@@ -78,21 +88,38 @@ def _describe_sequence(report: SequenceReport, seq: Sequence) -> None:
         report.density_max = int(per_frame.max(initial=0))
         if len(scored) == 0:
             report.problems.append("gt has no box that the benchmark scores")
+        if seq.classes is not None:
+            ids, counts = np.unique(seq.gt.cls, return_counts=True)
+            report.classes = {
+                _class_name(seq, int(i)): int(n) for i, n in zip(ids, counts, strict=True)
+            }
     elif seq.split == "train":
-        report.problems.append("no gt/gt.txt on a train split: cannot be scored here")
+        gt_file = "gt/gt.txt" if seq.folder is not None else seq.path.name
+        report.problems.append(f"no {gt_file} on a train split: cannot be scored here")
+    if seq.ignored is not None:
+        report.ignored_regions = len(seq.ignored)
 
     if seq.folder is not None:
         det_files = seq.det_files()
         if not det_files:
-            report.problems.append("no detections (det/*.txt)")
+            report.problems.append(NO_DETECTIONS)
         for name in det_files:
             try:
                 report.detections[name] = len(seq.detections(name))
             except DataError as exc:
                 report.problems.append(str(exc))
         report.images = len(seq.images)
-        if 0 < report.images < info.length:
-            report.problems.append(f"{info.im_dir}/ has {report.images} of {info.length} frames")
+    else:
+        report.images = images
+    if 0 < report.images < info.length:
+        report.problems.append(f"{info.im_dir}/ has {report.images} of {info.length} frames")
+
+
+def _class_name(seq: Sequence, class_id: int) -> str:
+    try:
+        return seq.classes.name_of(class_id)
+    except ValueError:
+        return str(class_id)
 
 
 def verify_sequence(
@@ -102,13 +129,19 @@ def verify_sequence(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
         try:
-            _describe_sequence(report, dataset.load(root, name, split, fps=fps))
+            seq = dataset.load(root, name, split, fps=fps)
+            images = len(seq.images) if seq.folder is None else 0
+            _describe_sequence(report, seq, images)
+            report.problems += dataset.check(seq)  # the dataset's own rules (described ones)
         except DataError as exc:
             report.problems.append(str(exc))
     prefix = f"{name}: "  # warnings name their sequence; the report already does
     report.notices = [
         str(w.message).removeprefix(prefix) for w in caught if issubclass(w.category, DataWarning)
     ]
+    if not dataset.needs_detections and NO_DETECTIONS in report.problems:
+        report.problems.remove(NO_DETECTIONS)
+        report.notices.append(f"{NO_DETECTIONS}: runs use simulated ones (gt-noise)")
     for w in caught:  # anything that is not about the data goes on as it came
         if not issubclass(w.category, DataWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -127,15 +160,26 @@ def verify(
     A missing dataset folder raises DataError (nothing to verify); anything wrong inside one
     sequence is recorded in its report. `fps` overrides the frame rate (TRAF files have none).
     """
-    ds = get_dataset(dataset) if isinstance(dataset, str) else dataset
+    ds = get_dataset(dataset, root) if isinstance(dataset, str) else dataset
     for name in sequences or ():
         check_sequence_name(name)  # a path is a bad argument, not a problem of one sequence
     names = list(sequences) if sequences is not None else ds.sequences(root, split)
-    return [verify_sequence(ds, root, name, split, fps) for name in names]
+    reports = [verify_sequence(ds, root, name, split, fps) for name in names]
+    if reports:  # problems of them all together (a described dataset's scored classes)
+        reports[0].problems += ds.check_all(root, split, names)
+    return reports
+
+
+OPTIONAL_FIELDS = ("classes", "ignored_regions")  # only for datasets that have them
 
 
 def reports_to_dicts(reports: list[SequenceReport]) -> list[dict]:
-    return [asdict(r) for r in reports]
+    dicts = [asdict(r) for r in reports]
+    for d in dicts:
+        for key in OPTIONAL_FIELDS:
+            if d[key] is None:
+                del d[key]
+    return dicts
 
 
 def _cell(value: object, fmt: str = "{}") -> str:
@@ -165,7 +209,15 @@ def format_reports(reports: list[SequenceReport]) -> str:
         }
         for r in reports
     ]
-    text = pd.DataFrame(rows).to_string(index=False)
+    if any(r.classes is not None for r in reports):
+        for row, r in zip(rows, reports, strict=True):
+            row["classes"] = " ".join(f"{k}:{v}" for k, v in (r.classes or {}).items()) or "-"
+    if any(r.ignored_regions is not None for r in reports):
+        for row, r in zip(rows, reports, strict=True):
+            row["ignored"] = _cell(r.ignored_regions)
+    table = pd.DataFrame(rows)
+    last = ["problems", "notices"]  # the new columns go before these
+    text = table[[c for c in table.columns if c not in last] + last].to_string(index=False)
     for title, kind in (("Problems", "problems"), ("Notices (handled as described)", "notices")):
         lines = [f"  {r.name}: {p}" for r in reports for p in getattr(r, kind)]
         if lines:

@@ -39,7 +39,8 @@ def test_public_api() -> None:
 
 
 def test_registry_names_case_insensitive() -> None:
-    assert dataset_names() == ["mot15", "mot16", "mot17", "mot20", "synth", "traf"]
+    assert dataset_names() == ["detrac", "kitti", "mot15", "mot16", "mot17", "mot20", "synth",
+                               "traf"]
     assert get_dataset("MOT17").name == "mot17" and get_dataset("Traf").name == "traf"
     assert sorted(DATASETS) == dataset_names() and DATASETS["mot20"].benchmark == "MOT20"
     for name in dataset_names():
@@ -48,8 +49,8 @@ def test_registry_names_case_insensitive() -> None:
 
 
 def test_unknown_dataset_lists_known() -> None:
-    with pytest.raises(ValueError, match="unknown dataset 'kitti'; known: mot15, mot16, mot17"):
-        get_dataset("kitti")
+    with pytest.raises(ValueError, match="unknown dataset 'bdd'; known: detrac, kitti, mot15"):
+        get_dataset("bdd")
 
 
 def test_subclass_registers_and_duplicates_are_refused() -> None:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..boxes import Boxes
+from ..classes import SYNTH_CLASS_MAP
 from ..rules import EvalRules, rules_for
 from ..seqinfo import SeqInfo
 from ..sequence import Sequence, check_split
@@ -57,7 +58,8 @@ class SynthScene:
         """As the dataset adapters hand sequences over. `path` is where an export would be;
         it does not exist until `export()` writes it (so no images, no det files)."""
         path = Path(root or ".") / BENCHMARK / check_split(split) / self.name
-        return Sequence(self.name, BENCHMARK, split, path, self.info, self.gt, RULES)
+        return Sequence(self.name, BENCHMARK, split, path, self.info, self.gt, RULES,
+                        SYNTH_CLASS_MAP)
 
 
 def sequence_name(spec: SceneSpec) -> str:

@@ -18,7 +18,8 @@ def add(sub: argparse._SubParsersAction) -> None:
     options.add_data(lp)
     vp = dsub.add_parser("verify", help="per sequence: frames, size, gt boxes and ids, density, "
                          "detections, images, and every problem found (exit 1 if any)")
-    vp.add_argument("dataset", help="dataset name, e.g. mot17, mot15, traf")
+    vp.add_argument("dataset", help="dataset name, e.g. mot17, mot15, traf, or one described "
+                    "by <data root>/<NAME>/dataset.yaml (docs/datasets.md)")
     vp.add_argument("--split", default="train", choices=["train", "test"])
     vp.add_argument("--sequences", type=options.csv_list, help="comma-separated sequence names")
     options.add_data(vp)
@@ -57,12 +58,16 @@ def cmd_datasets(args: argparse.Namespace) -> int:
             folder = export(preset(base, seed=seed), args.out, frames=args.frames)
             print(f"wrote {folder}")
         return 0
+    registry.discover(args.data_root)  # datasets described under --data-root, for the config
     config = load_config(args.config)
     if args.datasets_command == "list":
         root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=False)
-        for name, dataset in sorted(registry.DATASETS.items()):
+        for name in registry.dataset_names(root):
+            dataset = registry.get_dataset(name, root)
             here = "found" if root.is_dir() and dataset.available(root) else "not found"
             print(f"{name:<8} {here:<10} {dataset.describe()}")
+        for error in registry.scan_descriptions(root).broken.values():
+            print(f"{'?':<8} {'unreadable':<10} {error}")
         print(f"data root: {root}")
         return 0
     if args.datasets_command == "export-traf":
@@ -70,10 +75,11 @@ def cmd_datasets(args: argparse.Namespace) -> int:
         written = export_traf(root, args.out, fps=args.fps or config.fps("traf"))
         print(f"wrote {len(written)} sequences under {Path(args.out) / 'TRAF' / 'train'}")
         return 0
-    dataset = registry.get_dataset(args.dataset)  # an unknown name fails before any read
-    root = registry.resolve_data_root(args.data_root, config.data_root,
-                                      must_exist=dataset.needs_data_root)
-    reports = verify(root, args.dataset, split=args.split, sequences=args.sequences,
+    root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=False)
+    dataset = registry.get_dataset(args.dataset, root)  # an unknown name fails before any read
+    if dataset.needs_data_root:
+        root = registry.resolve_data_root(args.data_root, config.data_root, must_exist=True)
+    reports = verify(root, dataset, split=args.split, sequences=args.sequences,
                      fps=args.fps or config.fps(args.dataset))
     print(format_reports(reports))
     if args.json:

@@ -9,6 +9,8 @@ motion:
 datasets:
   traf: {fps: 30}
   mot17: {detections: public, min_score: 0.1, tracker: {high_score: 0.5}}
+  mycam:                      # a dataset of one's own, described inline (docs/datasets.md)
+    description: {classes: [{id: 1, name: car, agent: car}]}
 ```
 Unknown keys and wrong types are errors naming the file and the key, never ignored. What is
 not set falls back to the built-in thresholds below, then to `TrackerConfig`'s defaults.
@@ -30,6 +32,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from roadtrack.datasets import registry
+from roadtrack.datasets.described import DescriptionError, parse_description
 from roadtrack.datasets.registry import dataset_names
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.runs.experiments import Experiment, parse_experiments, parse_tables
@@ -65,7 +69,7 @@ def builtin_tracker_defaults(dataset: str, detections: str | None) -> dict[str, 
     return dict(ACF_SCORES if acf else UNIT_SCORES)
 
 
-DATASET_KEYS = {"fps", "detections", "min_score", "tracker"}
+DATASET_KEYS = {"fps", "detections", "min_score", "tracker", "description"}
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,8 @@ class DatasetOptions:
     detections: str | None = None  # public[:FILE] or gt-noise
     min_score: float | None = None
     tracker: dict[str, Any] = field(default_factory=dict)
+    # A dataset of one's own described inline (datasets.described.Description), else None.
+    description: Any = None
 
 
 @dataclass(frozen=True)
@@ -108,10 +114,28 @@ class Config:
         return dict(self.motion.get(motion.lower(), {}))
 
 
+def _description(path: Path, name: str, value: Any) -> Any:
+    """`datasets.<name>.description`: a dataset of one's own, registered under `name` so
+    experiments and `--dataset` find it; its errors name the key inside it."""
+    where = f"datasets.{name}.description"
+    try:
+        desc = parse_description(value, path, prefix=f"{where}.", name=name.lower(),
+                                 kind="config")
+        registry.register_description(desc)
+    except DescriptionError as exc:
+        raise ConfigError(path, exc.reason, exc.key) from None
+    except DataError as exc:  # its benchmark is another described dataset's
+        raise ConfigError(path, f"{where}: {exc.reason}", where) from None
+    return desc
+
+
 def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
     where = f"datasets.{name}"
     expect(path, where, options, (dict,), "a mapping")
     no_unknown(path, where, set(options), DATASET_KEYS)
+    description = None
+    if "description" in options:
+        description = _description(path, name, options["description"])
     fps = options.get("fps")
     if fps is not None:
         expect(path, f"{where}.fps", fps, (int, float), "a number")
@@ -130,7 +154,7 @@ def _dataset_section(path: Path, name: str, options: Any) -> DatasetOptions:
     tracker = tracker_section(path, f"{where}.tracker", options.get("tracker") or {})
     return DatasetOptions(
         None if fps is None else float(fps), detections,
-        None if min_score is None else float(min_score), tracker,
+        None if min_score is None else float(min_score), tracker, description,
     )
 
 
@@ -164,6 +188,22 @@ def _tuned_section(path: Path, value: Any) -> dict[str, Any] | None:
             for i, name in enumerate(item):
                 expect(path, f"tuned.{key}.{i}", name, (str,), "a sequence name")
     return dict(value)
+
+
+def _check_described(path: Path, experiments: Any) -> None:
+    """An experiment's dataset described by a dataset.yaml that cannot be read: that file's
+    error (its line), not "unknown dataset"."""
+    for name, section in (experiments.items() if isinstance(experiments, dict) else ()):
+        dataset = section.get("dataset") if isinstance(section, dict) else None
+        if not isinstance(dataset, str) or dataset.lower() in dataset_names():
+            continue
+        try:
+            registry.get_dataset(dataset)
+        except DataError as exc:
+            raise ConfigError(path, f"experiments.{name}.dataset: {exc}",
+                              f"experiments.{name}.dataset") from None
+        except ValueError:
+            continue  # unknown: the experiment's own check says so, listing the known
 
 
 ConfigPaths = str | Path | Sequence[str | Path] | None
@@ -216,6 +256,7 @@ def _merged_options(a: DatasetOptions, b: DatasetOptions) -> DatasetOptions:
         b.detections if b.detections is not None else a.detections,
         b.min_score if b.min_score is not None else a.min_score,
         {**a.tracker, **b.tracker},
+        b.description if b.description is not None else a.description,
     )
 
 
@@ -266,14 +307,23 @@ def _parse(path: Path, data: Any, before: Config) -> Config:
         expect(path, "cache_dir", cache_dir, (str,), "a folder path")
         if not Path(cache_dir).is_absolute():
             cache_dir = str((path.parent / cache_dir).resolve())
+    if root is not None and not Path(root).is_absolute():
+        root = str((path.parent / root).resolve())  # relative to the config file
+    # Datasets described under the data root this config reads (unless --data-root names
+    # another: the command discovers that one first), so `dataset: <name>` is known.
+    registry.discover(registry.resolve_data_root(None, root, must_exist=False))
     datasets: dict[str, DatasetOptions] = {}
     sections = expect(path, "datasets", data.get("datasets") or {}, (dict,),
                        "a mapping of dataset name to options")
     for name, options in sections.items():
-        if str(name).lower() not in dataset_names():
+        described = isinstance(options, dict) and "description" in options
+        if str(name).lower() not in dataset_names() and not described:
             raise ConfigError(path, f"datasets: unknown dataset {name!r}; known: "
-                                    f"{', '.join(dataset_names())}", f"datasets.{name}")
+                                    f"{', '.join(dataset_names())} (or describe one of your "
+                                    "own: datasets.<name>.description, docs/datasets.md)",
+                              f"datasets.{name}")
         datasets[str(name).lower()] = _dataset_section(path, str(name), options)
+    _check_described(path, data.get("experiments"))
     tracker = tracker_section(path, "tracker", data.get("tracker") or {})
     motion: dict[str, dict[str, Any]] = {}
     for model, params in (expect(path, "motion", data.get("motion") or {}, (dict,),
@@ -285,8 +335,6 @@ def _parse(path: Path, data: Any, before: Config) -> Config:
         check_grid(path, f"motion.{model}", params,
                    lambda model=str(model), **p: get_motion_model(model, **p))
         motion[str(model).lower()] = dict(params)
-    if root is not None and not Path(root).is_absolute():
-        root = str((path.parent / root).resolve())  # relative to the config file
     merged_datasets = merge_configs([before, Config(datasets=datasets)]).datasets
     experiments = parse_experiments(path, data.get("experiments"),
                                     {k: v.detections for k, v in merged_datasets.items()})
