@@ -118,9 +118,10 @@ def test_table_iv_shows_the_fitted_row_and_the_split(tmp_path: Path, capsys) -> 
     assert "simcai fitted" in text and "fitted by harness tune" in text
     rows = [line.split("|")[2:4] for line in text.splitlines() if line.startswith("| ")]
     names = [(name.strip(), source.strip()) for name, source in rows]
-    # the defaults are compared with the paper; each fitted variant is a row of its own
-    assert ("Const. Vel", "paper") in names and ("constvel fitted", "ours") in names
-    assert ("constvel fitted", "paper") not in names
+    # each fitted variant is a row of its own; synth is not the paper's data: no paper rows
+    assert ("Const. Vel", "ours") in names and ("constvel fitted", "ours") in names
+    assert {source for _, source in names} == {"source", "ours"}
+    assert "Motion-model ablation on SYNTH" in text and "nothing is compared" in text
     # the short form takes it too
     assert main(["run", "--motion", "simcai", "--dataset", "synth", "--preset", "sparse-10",
                  "--fitted", str(frag), "--out", str(tmp_path / "runs2"), "--executor",

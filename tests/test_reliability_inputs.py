@@ -321,7 +321,7 @@ def test_every_adapter_refuses_a_path_as_name(escape_root: Path, dataset: str) -
     (read_detections, "1,-1,10,20,30\n",
      "expected 7 to 11 values, found 5; columns: frame, -1, x, y, w, h, score"),
     (read_results, "1,1,10,20,30\n",
-     "expected 6 to 10 values, found 5; columns: frame, id, x, y, w, h[, conf, -1, -1, -1]"),
+     "expected 6 to 10 values, found 5; columns: frame, id, x, y, w, h[, conf, class, -1, -1]"),
     (read_results, "1,1,10,20,30,60\n2,1,10,20,30,60,1,-1,-1,-1,5,6\n", "found 12; columns:"),
 ], ids=["gt-short", "gt-mixed", "det-short", "results-short", "results-long"])
 def test_wrong_column_count_names_the_columns(tmp_path: Path, reader, text: str,

@@ -170,9 +170,11 @@ def test_table_command_writes_results_tables(config: Path, tmp_path: Path, capsy
     assert main(["table", "4", "--config", str(config), "--out", str(tmp_path / "runs"),
                  "--tables-dir", str(tables), "--executor", "serial", "--no-progress"]) == 0
     printed = capsys.readouterr().out
-    assert "Table IV" in printed and "paper" in printed
+    # Table IV's shape on MOT15, not the paper's TRAF: ours only, and the caption says why
+    assert "Table IV: Motion-model ablation on MOT15" in printed
+    assert "nothing is compared" in printed and "TRAF" in printed
     csv = pd.read_csv(tables / "table4.csv")
-    assert set(csv["source"]) == {"ours", "paper", "diff"}
+    assert set(csv["source"]) == {"ours"}
     assert (tables / "table4.md").read_text().strip() in printed
     assert "\\caption" in (tables / "table4.tex").read_text()
     assert main(["table", "1", "--config", str(config)]) == 2  # the config has no table 1

@@ -11,6 +11,7 @@ doubles. (datasets/kitti.py's reader is not used: the test depends on the scorer
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -468,3 +469,37 @@ def test_class_averaged_combination_is_trackevals_rule() -> None:
     avg = clear.combine_classes_class_averaged([clear.final(a), clear.final(b)])
     assert avg["MOTA"] == np.mean([0.6, 0.1]) and avg["FP"] == 1 and avg["TP"] == 9
     assert clear.report(avg)["MOTA"] == 100 * float(np.mean([0.6, 0.1]))
+
+
+def test_harness_score_kitti_files_identical_to_trackeval(tmp_path: Path, reference) -> None:
+    """`harness score --benchmark KITTI` end to end: KITTI's own files, the adapter's reader
+    (datasets/kitti.py) and the JSON other tools read, every value against TrackEval."""
+    from roadtrack.harness.cli import main
+
+    scenes = {f"{n:04d}": kitti_scene(100 + n, length=40) for n in range(3)}
+    gt_root, tracker_dir, inputs = write_dataset(tmp_path, scenes)
+    (gt_root / "evaluate_tracking.seqmap.training").write_text(
+        "".join(f"{s.name} empty 000000 {s.length:06d}\n" for s in inputs))
+    out = tmp_path / "scores.json"
+    assert main(["score", "--benchmark", "KITTI", "--gt-root", str(gt_root), "--tracker-dir",
+                 str(tracker_dir), "--classes", "car,pedestrian", "--json", str(out),
+                 "--quiet"]) == 0
+    ours = json.loads(out.read_text())
+    assert set(ours) == {"sequences", "combined", "classes", "class_averages"}
+    theirs = reference.summarize_trackeval_kitti(reference.trackeval_kitti_folder(
+        gt_root, tracker_dir, ("car", "pedestrian"), {s.name: s.length for s in inputs}))
+    compared = 0
+    for cls in ("car", "pedestrian"):
+        for seq in scenes:
+            compared += _assert_identical(ours["classes"][cls]["sequences"][seq],
+                                          theirs["classes"][cls]["sequences"][seq], seq)
+        compared += _assert_identical(ours["classes"][cls]["combined"],
+                                      theirs["classes"][cls]["combined"], cls)
+    for key in (CLASS_AVERAGED, DET_AVERAGED):
+        compared += _assert_identical(ours["class_averages"][key], theirs["class_averages"][key],
+                                      key)
+    assert compared == (2 * 4 + 2) * 18
+    # without --classes a benchmark with classes is scored class by class all the same
+    assert main(["score", "--benchmark", "KITTI", "--gt-root", str(gt_root / "label_02"),
+                 "--tracker-dir", str(tracker_dir), "--json", str(out), "--quiet"]) == 0
+    assert json.loads(out.read_text())["combined"] == ours["combined"]

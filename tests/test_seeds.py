@@ -268,7 +268,8 @@ BASE_SCORES = {c: 1.0 for c in COLUMNS} | {
 
 
 def _row(variant: str, seed: int, sequence: str = COMBINED, **scores: float) -> dict:
-    return {"experiment": "e", "label": "Synth", "dataset": "synth", "split": "train",
+    # on TRAF, the paper's data, so that the tables compare with the paper's rows
+    return {"experiment": "e", "label": "TRAF gt", "dataset": "traf", "split": "train",
             "variant": variant, "motion": variant.split()[0], "params": "{}", "seed": seed,
             "detections": f"gt-noise maskrcnn-like seed {seed}", "sequence": sequence,
             **BASE_SCORES, **scores}

@@ -402,10 +402,9 @@ def test_gt_noise_detects_a_synth_sequence(tmp_path: Path) -> None:
     assert dets.frame.min() >= 1 and dets.frame.max() <= seq.info.length
     noisy = GTNoise(preset="maskrcnn-like", seed=1).detect_sequence(seq)
     assert 0.5 * counted.sum() < len(noisy) < 1.2 * counted.sum()
-    # agent types -> the COCO classes a detector names them by; rickshaws have none
+    # the detections keep the scene's classes (its agent types, rickshaws included)
     kept = seq.gt.select(counted)
-    expected = {1: 1, 2: 2, 3: 4, 4: -1, 5: 3, 6: 6}
-    assert sorted(np.unique(dets.cls)) == sorted({expected[int(c)] for c in np.unique(kept.cls)})
+    assert np.array_equal(np.unique(dets.cls), np.unique(kept.cls)) and (dets.cls == 4).any()
     people = dets.cls == 1
     assert people.sum() == (kept.cls == 1).sum()
 

@@ -39,8 +39,8 @@ def test_passes_must_agree(monkeypatch: pytest.MonkeyPatch) -> None:
     real = track.track_sequence
     count = {"n": 0}
 
-    def drifting(tracker, name, dets, length, features=None):
-        result = real(tracker, name, dets, length, features)
+    def drifting(tracker, name, dets, length, features=None, agent_of=None):
+        result = real(tracker, name, dets, length, features, agent_of)
         count["n"] += 1
         if count["n"] == 3:  # the second timed pass differs from the first
             moved = Boxes(result.outputs.frame, result.outputs.id, result.outputs.xywh + 1.0,

@@ -78,12 +78,17 @@ def agent_types_from_boxes(xywh: np.ndarray) -> np.ndarray:
     return out
 
 
-def agent_types(classes: np.ndarray, xywh: np.ndarray, geometry: bool = True) -> np.ndarray:
-    """The detector's class where there is one, else (if `geometry`) the box rule, else unknown."""
-    types = agent_types_from_classes(classes)
+def agent_types(classes: np.ndarray, xywh: np.ndarray, geometry: bool = True,
+                mapping: dict[int, AgentType] | None = None) -> np.ndarray:
+    """The type of the detection's class where `mapping` (COCO ids by default) has it, else
+    (if `geometry`) the box rule, else unknown. A class mapped to `unknown` (a dataset's
+    "others") stays unknown: the shape rule is only for detections without a known class."""
+    mapping = COCO_TO_AGENT if mapping is None else mapping
+    classes = np.asarray(classes, np.int64)
+    types = agent_types_from_classes(classes, mapping)
     if geometry:
-        unknown = types == int(AgentType.UNKNOWN)
-        types[unknown] = agent_types_from_boxes(np.asarray(xywh)[unknown])
+        unclassed = ~np.isin(classes, np.fromiter(mapping, np.int64, len(mapping)))
+        types[unclassed] = agent_types_from_boxes(np.asarray(xywh)[unclassed])
     return types
 
 

@@ -163,9 +163,11 @@ class Tracks:
     confirmed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     types: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     observed: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # last matched box
+    classes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # last matched
     features: np.ndarray | None = None
 
-    COLUMNS = ("ids", "mean", "cov", "hits", "misses", "confirmed", "types", "observed")
+    COLUMNS = ("ids", "mean", "cov", "hits", "misses", "confirmed", "types", "observed",
+               "classes")
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -217,6 +219,7 @@ class RoadTrack:
         self.tracks = Tracks()
         self.carry = self.motion.initial_carry()
         self.next_id = 1
+        self.output_classes = np.zeros(0, np.int64)
         self.timings: dict[str, list[int]] = {stage: [] for stage in STAGES}
 
     # -- the four stages -----------------------------------------------------------------
@@ -343,8 +346,9 @@ class RoadTrack:
         ok = cost[rows, cols] <= max_cost
         return rows[ok], cols[ok]
 
-    def _update(self, boxes: np.ndarray, types: np.ndarray, features: np.ndarray | None,
-                rows: np.ndarray, cols: np.ndarray, births: np.ndarray) -> None:
+    def _update(self, boxes: np.ndarray, types: np.ndarray, classes: np.ndarray,
+                features: np.ndarray | None, rows: np.ndarray, cols: np.ndarray,
+                births: np.ndarray) -> None:
         t, cfg = self.tracks, self.config
         matched = np.zeros(len(t), bool)
         matched[rows] = True
@@ -356,6 +360,7 @@ class RoadTrack:
             else:
                 t.mean[rows], t.cov[rows] = kalman.update(t.mean[rows], t.cov[rows], z)
             t.types[rows] = types[cols]
+            t.classes[rows] = classes[cols]
             t.observed[rows] = boxes[cols]
             if features is not None and t.features is not None:
                 t.features[rows] = _normalise(features[cols])
@@ -371,7 +376,7 @@ class RoadTrack:
                 ids=np.arange(self.next_id, self.next_id + n), mean=mean, cov=cov,
                 hits=np.ones(n, np.int64), misses=np.zeros(n, np.int64),
                 confirmed=np.full(n, cfg.n_init <= 1), types=types[births].astype(np.int64),
-                observed=boxes[births].copy(),
+                observed=boxes[births].copy(), classes=classes[births].astype(np.int64),
                 features=self._birth_features(features, births),
             )
             self.next_id += n
@@ -388,17 +393,22 @@ class RoadTrack:
     # -- one frame -----------------------------------------------------------------------
 
     def update(self, boxes: np.ndarray, scores: np.ndarray | None = None,
-               types: np.ndarray | None = None, features: np.ndarray | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """Track one frame: detections (m, 4) xywh -> (ids (k,), boxes (k, 4) xywh)."""
+               types: np.ndarray | None = None, features: np.ndarray | None = None,
+               classes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Track one frame: detections (m, 4) xywh -> (ids (k,), boxes (k, 4) xywh).
+
+        `classes` (m,), the detections' class ids, only ride along: each track carries the
+        class of its last matched detection, and `output_classes` holds those of the tracks
+        just returned (-1 where no class was given)."""
         cfg = self.config
         boxes = np.asarray(boxes, np.float64).reshape(-1, 4)
         m = len(boxes)
         scores = np.ones(m) if scores is None else np.asarray(scores, np.float64)
         types = np.zeros(m, np.int64) if types is None else np.asarray(types, np.int64)
+        classes = np.full(m, -1, np.int64) if classes is None else np.asarray(classes, np.int64)
         keep = scores >= cfg.min_score
         if not keep.all():
-            boxes, scores, types = boxes[keep], scores[keep], types[keep]
+            boxes, scores, types, classes = boxes[keep], scores[keep], types[keep], classes[keep]
             features = None if features is None else features[keep]
         if features is not None and self.tracks.features is None and not len(self.tracks):
             self.tracks.features = np.zeros((0, features.shape[1]))
@@ -418,7 +428,7 @@ class RoadTrack:
         unused = high.copy() if cfg.birth_score is None else scores >= cfg.birth_score
         unused[cols] = False
         births = np.flatnonzero(unused)
-        self._update(boxes, types, features, rows, cols, births)
+        self._update(boxes, types, classes, features, rows, cols, births)
         t4 = clock()
         for stage, a, b in zip(STAGES, (t0, t1, t2, t3), (t1, t2, t3, t4), strict=True):
             self.timings[stage].append(b - a)
@@ -431,4 +441,5 @@ class RoadTrack:
         if self.config.output == "detection":
             matched = (t.misses[show] == 0)
             boxes[matched] = t.observed[show][matched]
+        self.output_classes = t.classes[show]
         return t.ids[show], boxes

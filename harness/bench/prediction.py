@@ -34,7 +34,7 @@ import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.sequence import Sequence as DataSequence
-from roadtrack.trackers.agents import AGENT_TYPES, agent_types
+from roadtrack.trackers.agents import AGENT_TYPES, AgentType, agent_types
 from roadtrack.trackers.motion.base import MotionModel, MotionState
 
 BASELINE = "constvel"
@@ -67,10 +67,11 @@ class GtTracks:
         return ~np.isnan(self.centres[frame, :, 0])
 
 
-def gt_tracks(name: str, gt: Boxes, length: int, coco_classes: np.ndarray) -> GtTracks:
+def gt_tracks(name: str, gt: Boxes, length: int, coco_classes: np.ndarray,
+              agent_of: dict[int, AgentType] | None = None) -> GtTracks:
     """Dense trajectories of the considered gt boxes (conf != 0). `coco_classes`, aligned with
     `gt`, is what a detector would report for each box (-1: none): the agent type comes from it
-    as in tracking (`trackers.agents.agent_types`)."""
+    as in tracking (`trackers.agents.agent_types`, through `agent_of`: COCO ids if None)."""
     keep = (gt.conf != 0) & (gt.frame >= 1) & (gt.frame <= length)
     frame, ids, xywh = gt.frame[keep], gt.id[keep], gt.xywh[keep]
     unique, column = np.unique(ids, return_inverse=True)
@@ -79,7 +80,7 @@ def gt_tracks(name: str, gt: Boxes, length: int, coco_classes: np.ndarray) -> Gt
     sizes = np.full((length + 1, m, 2), np.nan)
     centres[frame, column] = xywh[:, :2] + xywh[:, 2:] / 2
     sizes[frame, column] = xywh[:, 2:]
-    row_types = agent_types(np.asarray(coco_classes)[keep], xywh)
+    row_types = agent_types(np.asarray(coco_classes)[keep], xywh, mapping=agent_of)
     counts = np.zeros((m, len(AGENT_TYPES)), np.int64)
     np.add.at(counts, (column, row_types), 1)
     return GtTracks(name, unique.astype(np.int64), centres, sizes,
@@ -87,14 +88,14 @@ def gt_tracks(name: str, gt: Boxes, length: int, coco_classes: np.ndarray) -> Gt
 
 
 def sequence_tracks(seq: DataSequence) -> GtTracks:
-    """A loaded sequence's gt as `GtTracks`, classes mapped as the simulated detector maps
-    them (MOT's classes, synth's agent types -> COCO ids); a sequence without gt is an error."""
-    from roadtrack.harness.detection.gtnoise import CLASS_MAPS, map_classes
-
+    """A loaded sequence's gt as `GtTracks`, agent types from the classes as the simulated
+    detector passes them to the tracker (the dataset's class map; without one, none: the box
+    rule); a sequence without gt is an error."""
     if seq.gt is None:
         raise ValueError(f"{seq.name}: no gt, and the prediction benchmark needs gt")
-    classes = map_classes(seq.gt.cls, CLASS_MAPS.get(seq.benchmark.upper()))
-    return gt_tracks(seq.name, seq.gt, seq.info.length, classes)
+    if seq.classes is None:
+        return gt_tracks(seq.name, seq.gt, seq.info.length, np.full(len(seq.gt), -1))
+    return gt_tracks(seq.name, seq.gt, seq.info.length, seq.gt.cls, seq.classes.agent_of())
 
 
 @dataclass(frozen=True)

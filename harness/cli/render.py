@@ -72,13 +72,15 @@ def cmd_render(args: argparse.Namespace) -> int:
     for record in picked:
         seq = load_sequence(record["dataset"], str(root), record["sequence"], record["split"],
                             None)
-        outputs = read_results(folder / record["outputs"], length=seq.info.length)
+        outputs = read_results(folder / record["outputs"], length=seq.info.length,
+                               classes=seq.classes is not None)
         base = (Path(args.out) if args.out else
                 folder / "render" / record["experiment"] / slug(record["variant"]))
         out = base / (f"{seq.name}.mp4" if args.mp4 else seq.name)
-        by_frame = {int(p.stem): p for p in seq.images if p.stem.isdigit()}
+        by_frame = {seq.frame_of(p): p for p in seq.images}
         images = [by_frame.get(f) for f in range(1, seq.info.length + 1)]
         written = render_tracks(images, outputs, out, mp4=args.mp4, fps=seq.info.fps or 10.0,
-                                gt=seq.gt if args.gt else None)
+                                gt=seq.gt if args.gt else None, classes=seq.classes,
+                                ignored=seq.ignored)
         print(f"{seq.name}: {len(written)} file(s) written: {out}")
     return 0

@@ -82,8 +82,9 @@ def selected(args: argparse.Namespace, what: str) -> tuple[Any, Path, Config, st
     if not args.dataset:
         raise ValueError(f"{what} needs --dataset")
     apply_preset(args)
+    registry.discover(args.data_root)  # datasets described under it (docs/datasets.md)
     config = load_config(args.config)
-    ds = registry.get_dataset(args.dataset)
+    ds = registry.get_dataset(args.dataset, args.data_root)
     root = registry.resolve_data_root(args.data_root, config.data_root,
                                       must_exist=ds.needs_data_root)
     split = args.split or "train"
@@ -121,6 +122,7 @@ def motion_params(motions: list[str], given: dict[str, Any]) -> dict[str, dict[s
 def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1) -> Config:
     """`--motion M[,M] --dataset D ...` as a config of one experiment, checked exactly as a
     config file's experiment is; its errors name the flag."""
+    from roadtrack.datasets import registry
     from roadtrack.harness.runs.experiments import parse_experiment
     from roadtrack.harness.runs.schema import ConfigError
 
@@ -129,6 +131,8 @@ def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1
     apply_preset(args)
     motions = [m.lower() for m in args.motion]
     dataset = args.dataset.lower()
+    # A described dataset: found under --data-root, or its dataset.yaml's error (file, line).
+    registry.get_dataset(dataset, getattr(args, "data_root", None))
     section: dict[str, Any] = {
         "dataset": dataset, "split": args.split or "train", "motion": motions,
         "repeats": repeats if args.repeats is None else args.repeats,
@@ -156,8 +160,10 @@ def short_form_config(args: argparse.Namespace, config: Config, repeats: int = 1
 
 def run_config(args: argparse.Namespace, repeats: int = 1) -> Config:
     """The config a tracking command runs: the file's experiments, or the short form."""
+    from roadtrack.datasets import registry
     from roadtrack.harness.runs.config import config_names, load_config
 
+    registry.discover(getattr(args, "data_root", None))  # datasets described under it
     config = load_config(args.config)
     if args.motion is not None or args.dataset is not None:
         if args.motion is None:
@@ -235,6 +241,7 @@ def print_seeds(rows: pd.DataFrame) -> None:
 
 def print_run(run: Run) -> None:
     from roadtrack.harness.report.seeds import detections_text, seed_count
+    from roadtrack.harness.report.tables import _formatted
 
     for name, rows in run.metrics.groupby("experiment", sort=False):
         print(f"\n{name}: {rows['label'].iloc[0]}, {rows['dataset'].iloc[0]} "
@@ -251,6 +258,10 @@ def print_run(run: Run) -> None:
     print(f"\nrun folder: {run.folder} ({run.ran} of {len(run.units)} units run now)")
     for table in run.tables:
         print(f"table {table.number}: {run.folder / 'tables' / f'table{table.number}.md'}")
+    for table in run.class_tables:
+        print(f"\n{table.title} ({table.experiment}): "
+              f"{run.folder / 'tables' / f'classes-{table.experiment}.md'}")
+        print(_formatted(table.frame).drop(columns=["source"]).to_string(index=False))
 
 
 def run_json(run: Run) -> dict[str, Any]:

@@ -2,7 +2,8 @@
 model, say) or an embedder in one file, by subclassing with a `name`.
 
 - `Detector.detect_sequence(seq) -> Boxes`: every detection of one sequence (frame, id -1,
-  x, y, w, h, score, cls = COCO category id or -1). Image detectors implement only
+  x, y, w, h, score, cls = COCO category id or -1, or the dataset's own class id where
+  `class_map(seq)` says so). Image detectors implement only
   `detect_images` (a batch of BGR uint8 frames) and inherit the frame loop.
 - `Embedder.embed(image, boxes) -> (k, d)` L2-normalised appearance vectors of the boxes in one
   frame; `embed_sequence` loops over the frames.
@@ -23,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.classes import ClassMap
 from roadtrack.datasets.notices import MissingImagesWarning
 from roadtrack.datasets.sequence import Sequence
 
@@ -43,10 +45,16 @@ def frame_number(path) -> int:
         raise ValueError(f"{path}: image names must be frame numbers (000001.jpg)") from None
 
 
+def _frame_of(seq: Sequence, path) -> int:
+    """The frame an image holds: the sequence's naming (DETRAC, KITTI), else its number."""
+    frame_of = getattr(seq, "frame_of", None)  # bare stand-ins have only `images`
+    return frame_of(path) if frame_of is not None else frame_number(path)
+
+
 def image_coverage(seq: Sequence) -> tuple[int, int | None]:
     """(frames of the sequence that have an image, its length); length None for a bare stand-in
     without meta data (then every image counts)."""
-    frames = {frame_number(p) for p in seq.images}
+    frames = {_frame_of(seq, p) for p in seq.images}
     info = getattr(seq, "info", None)
     if info is None:
         return len(frames), None
@@ -78,6 +86,11 @@ class Detector(ABC):
     def fingerprint(self) -> dict[str, Any]:
         return {"detector": self.name, **_constructor_params(self)}
 
+    def class_map(self, seq: Sequence) -> ClassMap | None:
+        """The class map whose ids the detections' class column holds; None: COCO category
+        ids (torchvision's detectors), which reach the dataset's classes via agent types."""
+        return None
+
     def detect_images(self, images: Seq[np.ndarray]
                       ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Per image: boxes (k, 4) xywh px, scores (k,), COCO class ids (k,) or -1."""
@@ -101,7 +114,7 @@ class Detector(ABC):
                     raise ValueError(f"{path}: cannot be read as an image")
                 images.append(image)
             for path, (b, s, c) in zip(paths, self.detect_images(images), strict=True):
-                frames.append(np.full(len(b), frame_number(path), np.int64))
+                frames.append(np.full(len(b), _frame_of(seq, path), np.int64))
                 boxes.append(np.asarray(b, np.float64).reshape(-1, 4))
                 scores.append(np.asarray(s, np.float64))
                 classes.append(np.asarray(c, np.int64))
@@ -135,7 +148,7 @@ class Embedder(ABC):
         """Features (n, d) aligned with `detections` rows; frames without an image: NaN rows."""
         import cv2
 
-        by_frame = {frame_number(p): p for p in seq.images}
+        by_frame = {_frame_of(seq, p): p for p in seq.images}
         out: np.ndarray | None = None
         offsets = detections.frame_offsets(int(detections.frame.max(initial=0)))
         for f in np.unique(detections.frame):

@@ -23,9 +23,10 @@ detected nor occluders) are used. Per frame:
 - **Scores.** True detections: Beta(tp_score_a, tp_score_b) (default Beta(5, 1.5), mean 0.77)
   times (1 - occlusion_score * occlusion); false positives: Beta(fp_score_a, fp_score_b)
   (default Beta(1.5, 4), mean 0.27). Detections are listed by frame, then by descending score.
-- **Classes.** MOT17's 9-column gt: MOT class 1 (pedestrian) -> COCO 1 (person); every other
-  class, and gt without classes (TRAF, MOT15), -> -1. Synthetic scenes (benchmark SYNTH) carry
-  agent types, mapped to the COCO classes of those agents (`SYNTH_TO_COCO`).
+- **Classes.** A sequence with a class map (`Sequence.classes`: MOT16/17/20, SYNTH, DETRAC,
+  KITTI, a described dataset) keeps its own class ids: detections, and the tracks made of
+  them, carry the gt's class, and the tracker's agent types come from the class map
+  (`class_map`). Without one (TRAF, MOT15: gt has no classes) the class is -1.
 
 This is the original, memoryless model (misses independent frame to frame, fresh jitter every
 frame, no recurring false positives). It is now a special case of the model of noise_model.py
@@ -68,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.classes import ClassMap
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.harness.detection.base import Detector
 from roadtrack.harness.detection.noise_model import (
@@ -194,6 +196,8 @@ class GTNoise(Detector):
         info = seq.info
         digest.update(f"{seq.benchmark}\0{seq.name}\0{info.length}\0{info.width}\0"
                       f"{info.height}\0".encode())
+        if seq.classes is not None:  # the detections carry the dataset's classes
+            digest.update(f"classes {seq.classes.fingerprint()}\0".encode())
         gt = seq.gt
         arrays = (gt.frame, gt.id, gt.xywh, gt.conf, gt.cls)
         if not self.flat:  # the fitted models also read the visibility column
@@ -209,7 +213,18 @@ class GTNoise(Detector):
             raise ValueError(f"{seq.name}: {self.name} needs ground truth, and it has none")
         length = max(int(seq.info.length or 0), int(seq.gt.frame.max(initial=0)))
         return self.simulate(seq.gt, seq.name, length, seq.info.width, seq.info.height,
-                             CLASS_MAPS.get(seq.benchmark.upper()))
+                             self._classes(seq))
+
+    @staticmethod
+    def _classes(seq: Sequence) -> dict[int, int] | None:
+        """gt class -> detection class: the dataset's own ids where it has a class map (the
+        detections then carry its classes, `class_map`), else the COCO ids of CLASS_MAPS."""
+        if seq.classes is not None:
+            return {c.id: c.id for c in seq.classes.classes}
+        return CLASS_MAPS.get(seq.benchmark.upper())
+
+    def class_map(self, seq: Sequence) -> ClassMap | None:
+        return seq.classes
 
     def simulate(self, gt: Boxes, name: str, length: int, width: int = 0,
                  height: int = 0, classes: dict[int, int] | None = None) -> Boxes:

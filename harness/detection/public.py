@@ -20,6 +20,7 @@ import hashlib
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.classes import ClassMap
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.detection.base import Detector
@@ -81,6 +82,10 @@ class PublicDetections(Detector):
         if seq.folder is None:
             raise DataError(seq.path, f"{seq.name} is a raw gt file: it has no det/ folder")
         return seq.folder / "det" / self.file
+
+    def class_map(self, seq: Sequence) -> ClassMap | None:
+        """A dataset's own detection files use its own class ids (MOT17's have none: -1)."""
+        return seq.classes
 
     def input_fingerprint(self, seq: Sequence) -> str:
         """sha256 of det/<file>'s bytes."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from roadtrack.datasets.atomic import write_text_atomic
+from roadtrack.harness.report.class_tables import ClassTable, class_table, write_class_table
 from roadtrack.harness.report.plots import write_plots
 from roadtrack.harness.report.tables import PaperTable, build_table, write_table
 from roadtrack.harness.runs.config import Config
@@ -35,6 +36,8 @@ def _readme(run: Run, tables: list[Path], plots: list[Path]) -> str:
              "- `config.yaml`: the resolved config, every variant and parameter as run",
              "- `fingerprint.json`: machine, library versions, git sha, code hash",
              "- `metrics.csv`: scores per experiment, variant and sequence, and COMBINED",
+             *(["- `metrics_by_class.csv`: the same per agent class, and the class averages"]
+               if len(run.class_metrics) else []),
              "- `timings.csv`: tracker-only timing per unit",
              "- `outputs/`: tracker outputs in MOTChallenge layout", "- `units/`: unit records"]
     if tables:
@@ -48,11 +51,22 @@ def _readme(run: Run, tables: list[Path], plots: list[Path]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def class_tables(run: Run) -> list[ClassTable]:
+    """A per-class table for each experiment whose dataset has classes."""
+    found = (class_table(run.metrics, run.class_metrics, name)
+             for name in dict.fromkeys(u.experiment for u in run.units))
+    return [t for t in found if t is not None]
+
+
 def finish(run: Run, config: Config) -> list[PaperTable]:
-    """Write tables, plots and the README into the run folder; return the tables."""
+    """Write tables, plots and the README into the run folder; return the paper's tables
+    (the per-class tables go to `run.class_tables`)."""
     tables = run_tables(run, config)
     table_files = [p for t in tables for p in write_table(t, run.folder / "tables")
                    if p.suffix == ".md"]
+    run.class_tables = class_tables(run)
+    table_files += [p for t in run.class_tables
+                    for p in write_class_table(t, run.folder / "tables") if p.suffix == ".md"]
     plots = write_plots(run.metrics, run.timings, run.folder / "plots")
     write_text_atomic(run.folder / "README.md", _readme(run, table_files, plots))
     return tables

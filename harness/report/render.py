@@ -1,7 +1,9 @@
 """Tracker outputs drawn on a sequence's frames, to see what the numbers mean.
 
 A box's colour is a pure function of its id, so one target keeps its colour across frames,
-runs and machines, and an identity switch shows as a change of colour.
+runs and machines, and an identity switch shows as a change of colour. Where the dataset has
+classes the tag reads `id class` (`12 car`), and its ignored regions are shaded grey: boxes
+there are not scored.
 """
 
 from __future__ import annotations
@@ -14,11 +16,14 @@ import cv2
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.classes import ClassMap
 
 Frame = tuple[int, Path, np.ndarray]  # frame number, source image, drawn image
 
 GOLDEN = 0.618033988749895  # hue step: consecutive ids land far apart on the colour wheel
 GT_COLOUR = (255, 255, 255)
+IGNORED_COLOUR = (128, 128, 128)
+IGNORED_ALPHA = 0.45
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 FONT_SCALE = 0.5
 BOX_THICKNESS = 2
@@ -34,15 +39,17 @@ def id_colour(track_id: int) -> tuple[int, int, int]:
 
 def render_tracks(
     images: Sequence[Path | None], outputs: Boxes, out: Path, *, mp4: bool = False,
-    fps: float = 10.0, gt: Boxes | None = None,
+    fps: float = 10.0, gt: Boxes | None = None, classes: ClassMap | None = None,
+    ignored: Boxes | None = None,
 ) -> list[Path]:
     """Draw `outputs` (and thin white `gt`) on each frame; `images[i]` is frame i + 1.
+    With `classes`, each tag names the box's class; `ignored` regions are shaded.
 
     Frames whose image is missing (None, or no such file: real data ships a few frames) are
     skipped. Writes `out/<frame:06d>.png` per frame, or with `mp4` the single video `out`.
     Returns the paths written.
     """
-    frames = _drawn_frames(images, outputs, gt)
+    frames = _drawn_frames(images, outputs, gt, classes, ignored)
     if mp4:
         return _write_mp4(frames, Path(out), fps)
     return _write_pngs(frames, Path(out))
@@ -50,20 +57,26 @@ def render_tracks(
 
 def _drawn_frames(
     images: Sequence[Path | None], outputs: Boxes, gt: Boxes | None,
+    classes: ClassMap | None = None, ignored: Boxes | None = None,
 ) -> Iterator[Frame]:
     """Yield (frame number, image path, drawn image) for every frame that has an image."""
     offsets = outputs.frame_offsets(len(images))
     gt_offsets = gt.frame_offsets(len(images)) if gt is not None else None
+    ignored_offsets = ignored.frame_offsets(len(images)) if ignored is not None else None
+    names = {c.id: c.name for c in classes.classes} if classes is not None else None
     for index, path in enumerate(images):
         if path is None or not Path(path).is_file():
             continue
         frame = index + 1
         image = read_image(Path(path))
+        if ignored is not None:
+            draw_ignored(image, ignored.xywh[ignored_offsets[frame]:ignored_offsets[frame + 1]])
         if gt is not None:
             rows = slice(gt_offsets[frame], gt_offsets[frame + 1])
             draw_gt(image, gt.xywh[rows], gt.conf[rows])
         rows = slice(offsets[frame], offsets[frame + 1])
-        draw_boxes(image, outputs.xywh[rows], outputs.id[rows])
+        labels = None if names is None else [names.get(int(c), "") for c in outputs.cls[rows]]
+        draw_boxes(image, outputs.xywh[rows], outputs.id[rows], labels)
         yield frame, Path(path), image
 
 
@@ -88,12 +101,25 @@ def draw_gt(image: np.ndarray, xywh: np.ndarray, consider: np.ndarray) -> None:
         cv2.rectangle(image, (int(x1), int(y1)), (int(x2), int(y2)), GT_COLOUR, 1)
 
 
-def draw_boxes(image: np.ndarray, xywh: np.ndarray, ids: np.ndarray) -> None:
-    """Boxes in their id's colour with the id on a tag above the box, in place."""
-    for (x1, y1, x2, y2), track_id in zip(_corners(xywh), ids, strict=True):
+def draw_ignored(image: np.ndarray, xywh: np.ndarray) -> None:
+    """Ignored regions shaded grey, in place (blended, so what is under them still shows)."""
+    if not len(xywh):
+        return
+    shade = image.copy()
+    for x1, y1, x2, y2 in _corners(xywh):
+        cv2.rectangle(shade, (int(x1), int(y1)), (int(x2), int(y2)), IGNORED_COLOUR, -1)
+    cv2.addWeighted(shade, IGNORED_ALPHA, image, 1 - IGNORED_ALPHA, 0, dst=image)
+
+
+def draw_boxes(image: np.ndarray, xywh: np.ndarray, ids: np.ndarray,
+               labels: list[str] | None = None) -> None:
+    """Boxes in their id's colour with the id (and the class, `labels`) on a tag above the
+    box, in place."""
+    labels = labels if labels is not None else [""] * len(ids)
+    for (x1, y1, x2, y2), track_id, label in zip(_corners(xywh), ids, labels, strict=True):
         colour = id_colour(int(track_id))
         cv2.rectangle(image, (int(x1), int(y1)), (int(x2), int(y2)), colour, BOX_THICKNESS)
-        _draw_tag(image, str(int(track_id)), int(x1), int(y1), colour)
+        _draw_tag(image, f"{int(track_id)} {label}".strip(), int(x1), int(y1), colour)
 
 
 def _draw_tag(image: np.ndarray, text: str, x: int, y: int, colour: tuple[int, int, int]) -> None:

@@ -53,6 +53,10 @@ TITLES = {
     3: "Evaluation on 2D MOT15 and MOT16",
     4: "Motion-model ablation on TRAF",
 }
+# The data each of the paper's tables is on: only an experiment on it is compared with the
+# paper's rows. Another dataset (a user's own, DETRAC, KITTI) gets the table's shape, ours only.
+PAPER_DATASETS = {1: {"traf"}, 2: {"mot15"}, 3: {"mot15", "mot16", "mot17"}, 4: {"traf"}}
+SHAPES = {1: "Evaluation", 2: "Evaluation", 3: "Evaluation", 4: "Motion-model ablation"}
 TABLE_EXPERIMENTS_HINT: dict[int, str] = {
     1: "one TRAF experiment (train); RoadTrack = motion simcai with params {}, other variants "
        "as baselines",
@@ -469,14 +473,24 @@ def build_table(number: int, metrics: pd.DataFrame, experiments: list[str],
         rows, text = _table3(blocks, experiments)
     else:
         rows, text = _table4(blocks[0], experiments[0])
+    datasets = sorted({_first(b, "dataset") for b in blocks})
+    on_paper_data = set(datasets) <= PAPER_DATASETS[number]
     data = "Data: " + "; ".join(_data_text(b) for b in blocks) + "."
-    if number != 4:
+    if number != 4 and on_paper_data:
         data += "".join(" " + NO_ROADTRACK.format(name=name)
                         for name, b in zip(experiments, blocks, strict=True)
                         if not _roadtrack(_variants(b)))
+    title = TITLES[number]
+    if not on_paper_data:
+        rows = [r for r in rows if r["source"] == "ours"]
+        shown = ", ".join(d.upper() for d in datasets)
+        title = f"{SHAPES[number]} on {shown}"
+        text = (f"The shape of the paper's Table {ROMAN[number]}, on {shown}: the paper's "
+                f"rows are on {', '.join(sorted(d.upper() for d in PAPER_DATASETS[number]))}, "
+                "other data, so none is shown and nothing is compared. Every row is ours.")
     caption = " ".join([text, data, *_seeds_notes(blocks), MOTA_TEXT, UNITS_TEXT, FPS_TEXT,
                         *(notes or [])])
-    return PaperTable(number, TITLES[number], caption, _to_frame(rows))
+    return PaperTable(number, title, caption, _to_frame(rows))
 
 
 def _seeds_notes(blocks: list[pd.DataFrame]) -> list[str]:

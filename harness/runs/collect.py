@@ -16,11 +16,17 @@ from roadtrack.datasets.textio import DataError
 from roadtrack.harness.runs.config import Config
 from roadtrack.harness.runs.experiments import Unit, variants
 from roadtrack.harness.runs.units import file_sha256, load_sequence, read_record
+from roadtrack.harness.scoring.classwise import (
+    ClassSequenceInput,
+    classwise_rules,
+    score_classwise,
+)
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED, SequenceInput, score
 
 KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
                "seed", "detections", "sequence")
 METRIC_COLUMNS = (*KEY_COLUMNS, *COLUMNS, "FPS", "agents_per_frame", "FPS_floor")
+CLASS_METRIC_COLUMNS = (*KEY_COLUMNS[:-1], "class", "sequence", *COLUMNS)
 TIMING_COLUMNS = ("experiment", "dataset", "split", "variant", "motion", "seed", "sequence",
                   "frames", "detections", "agents_per_frame", "fps", "tracker_s", "predict_ms",
                   "cost_ms", "assignment_ms", "update_ms", "latency_median_ms", "latency_p95_ms",
@@ -55,15 +61,58 @@ def frame_rate(frames: int, seconds: float) -> float:
     return frames / seconds if seconds else float("inf")
 
 
+def _scored(seqs: dict[str, Any], scored: list[Unit]) -> tuple[Any, Any]:
+    """(the main scores, the class-wise scores or None) of one variant and seed.
+
+    A dataset with class-wise rules (datasets/rules.py) and a class map is scored class by
+    class as well (ignored regions, distractors, per-class rows, class averages); where its
+    rules are `primary` (KITTI, DETRAC, a described dataset), the detection-averaged
+    combination over its classes is also the main row, as `harness score` reports it."""
+    first = seqs[scored[0].sequence]
+    rules = classwise_rules(first)
+    with_gt = [u for u in scored if seqs[u.sequence].gt is not None]
+    if rules is None:
+        inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt,
+                                read_results(u.outputs, length=u.frames), u.frames)
+                  for u in with_gt]
+        return (score(inputs, first.rules) if inputs else None), None
+    outputs = {u.sequence: read_results(u.outputs, length=u.frames, classes=True)
+               for u in with_gt}
+    if not outputs:
+        return None, None
+    by_class = score_classwise([ClassSequenceInput(
+        u.sequence, seqs[u.sequence].gt, outputs[u.sequence], seqs[u.sequence].ignored,
+        u.frames) for u in with_gt], rules)
+    if rules.primary:
+        return by_class, by_class
+    inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt, outputs[u.sequence], u.frames)
+              for u in with_gt]
+    return score(inputs, first.rules), by_class
+
+
+def _class_rows(base: dict[str, Any], by_class: Any) -> list[dict[str, Any]]:
+    """metrics_by_class.csv rows of one variant and seed: per class, per sequence and
+    COMBINED, then the two class averages (COMBINED only)."""
+    rows = []
+    for name, own in by_class.classes.items():
+        rows += [{**base, "class": name, "sequence": seq, **values}
+                 for seq, values in own.sequences.items()]
+        rows.append({**base, "class": name, "sequence": COMBINED, **own.combined})
+    rows += [{**base, "class": name, "sequence": COMBINED, **values}
+             for name, values in by_class.class_averages.items()]
+    return rows
+
+
 def collect(config: Config, units: list[Unit], with_scores: bool = True
-            ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, dict[str, Any]]]:
+            ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, dict[str, Any]], pd.DataFrame]:
     """metrics.csv and timings.csv rows, scored from the output files on disk (without
-    scores: timings only, and no metrics row), and the unit records they came from (by
-    unit key), read once here for whatever reports on the run."""
+    scores: timings only, and no metrics row), the unit records they came from (by unit
+    key), read once here for whatever reports on the run, and metrics_by_class.csv rows
+    (empty where no dataset has classes)."""
     records = {u.key: _record(u) for u in units}
     timings = pd.DataFrame([_timing_row(u, records[u.key]) for u in units],
                            columns=list(TIMING_COLUMNS))
-    rows = []
+    rows, class_rows = [], []
     groups: dict[tuple[str, str, int], list[Unit]] = {}  # COMBINED is per variant and seed
     for unit in units:
         groups.setdefault((unit.experiment, unit.variant, unit.seed), []).append(unit)
@@ -71,12 +120,9 @@ def collect(config: Config, units: list[Unit], with_scores: bool = True
         scored = [u for u in own if u.split == "train"] if with_scores else []
         seqs = {u.sequence: load_sequence(u.dataset, u.root, u.sequence, u.split, u.fps)
                 for u in scored}
-        inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt,
-                                read_results(u.outputs, length=u.frames), u.frames)
-                  for u in scored if seqs[u.sequence].gt is not None]
-        if not inputs:
+        scores, by_class = _scored(seqs, scored) if scored else (None, None)
+        if scores is None:
             continue
-        scores = score(inputs, seqs[inputs[0].name].rules)
         exp = config.experiments[name]
         grid = next(v.grid for v in variants(config, exp) if v.name == variant)
         base = {"experiment": name, "label": exp.label, "dataset": exp.dataset,
@@ -96,4 +142,7 @@ def collect(config: Config, units: list[Unit], with_scores: bool = True
                      / max(frames, 1),
                      "FPS_floor": frame_rate(
                          frames, sum(records[u.key]["tracker_floor_s"] for u in scored))})
-    return pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings, records
+        if by_class is not None:
+            class_rows += _class_rows(base, by_class)
+    return (pd.DataFrame(rows, columns=list(METRIC_COLUMNS)), timings, records,
+            pd.DataFrame(class_rows, columns=list(CLASS_METRIC_COLUMNS)))

@@ -56,6 +56,9 @@ class Run:
     ran: int = 0  # units run now (the others were complete already)
     tables: list[Any] = field(default_factory=list)  # the paper's tables it describes
     records: dict[str, dict[str, Any]] = field(default_factory=dict)  # by unit key
+    # metrics_by_class.csv: per class (and class averages) where a dataset has classes
+    class_metrics: pd.DataFrame = field(default_factory=pd.DataFrame)
+    class_tables: list[Any] = field(default_factory=list)  # per experiment with classes
 
 
 def _rooted(unit: Unit, folder: Path) -> Unit:
@@ -166,10 +169,13 @@ def execute_run(config: Config, root: Path, out_root: Path, cache_dir: Path | No
                   for u in todo}
         _drive(detect_unit, list(inputs.values()), options, "detecting")
     _drive(run_group, groups_of(todo), options, "tracking")
-    metrics, timings, records = collect(config, units, with_scores=options.score)
-    run = Run(folder, units, metrics, timings, notes, len(todo), records=records)
+    metrics, timings, records, by_class = collect(config, units, with_scores=options.score)
+    run = Run(folder, units, metrics, timings, notes, len(todo), records=records,
+              class_metrics=by_class)
     if len(metrics):
         write_text_atomic(folder / "metrics.csv", metrics.to_csv(index=False))  # exact floats
+    if len(by_class):
+        write_text_atomic(folder / "metrics_by_class.csv", by_class.to_csv(index=False))
     write_text_atomic(folder / "timings.csv", timings.to_csv(index=False))
     for name in {u.experiment for u in units if u.split == "test"}:
         notes[name].extend(_submissions(folder, [u for u in units if u.experiment == name]))

@@ -66,7 +66,7 @@ def _has_sequence(ds: Any, root: Path, name: str, split: str) -> bool:
 
 def _sequences(exp: Experiment, root: Path) -> tuple[list[str], list[str]]:
     """The experiment's sequences under the root, and notes on the missing ones it skips."""
-    ds = get_dataset(exp.dataset)
+    ds = get_dataset(exp.dataset, root)  # root: a dataset described under it is found too
     try:
         present = ds.sequences(root, exp.split)
     except DataError:
@@ -103,10 +103,15 @@ def input_fingerprint(seq: Sequence) -> str:
     digest = hashlib.sha256()
     info = seq.info
     digest.update(f"{info.length}\0{info.width}\0{info.height}\0{info.fps}\0".encode())
+    if seq.classes is not None:  # detections carry the classes, agent types follow them
+        digest.update(f"classes {seq.classes.fingerprint()}\0".encode())
     if seq.gt is not None:
         for column in (seq.gt.frame, seq.gt.id, seq.gt.xywh, seq.gt.conf, seq.gt.cls,
                        seq.gt.vis):
             digest.update(np.ascontiguousarray(column).tobytes())
+    if seq.ignored is not None and len(seq.ignored):  # class-wise scoring forgives in them
+        digest.update(b"ignored\0" + np.ascontiguousarray(seq.ignored.frame).tobytes()
+                      + np.ascontiguousarray(seq.ignored.xywh).tobytes())
     if seq.folder is not None:
         for name in seq.det_files():
             _digest_file(digest, seq.folder / "det" / name)
@@ -204,6 +209,9 @@ def resolved(config: Config, root: Path, units: list[Unit]) -> dict[str, Any]:
             "detections": {u.sequence: u.detections for u in own},
             "min_score": own[0].min_score if own else None,
         }
+        description = getattr(get_dataset(exp.dataset, root), "description", None)
+        if description is not None:  # a dataset of one's own: what it says is in the hash
+            experiments[name]["description"] = description.to_dict()
     # Several files merged (config fragments): every one, in order. Their merged content is
     # in the experiments' variants, so different fragments hash to different run folders.
     merged = {"configs": list(config.paths)} if len(config.paths) > 1 else {}

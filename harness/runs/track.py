@@ -18,7 +18,7 @@ import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.harness.runs.threads import pin_threads
-from roadtrack.trackers.agents import agent_types
+from roadtrack.trackers.agents import AgentType, agent_types
 from roadtrack.trackers.motion import get_motion_model
 from roadtrack.trackers.tracker import STAGES, RoadTrack, TrackerConfig
 
@@ -58,27 +58,33 @@ def make_tracker(motion: str, motion_params: dict[str, Any] | None = None,
 
 
 def track_sequence(tracker: RoadTrack, name: str, detections: Boxes, length: int,
-                   features: np.ndarray | None = None) -> TrackResult:
+                   features: np.ndarray | None = None,
+                   agent_of: dict[int, AgentType] | None = None) -> TrackResult:
     """Track frames 1..length; the tracker is reset first. `features` (n, d), aligned with the
-    detections, feed the appearance term; frames whose features are missing (NaN) go without."""
+    detections, feed the appearance term; frames whose features are missing (NaN) go without.
+    `agent_of` maps the detections' class ids to agent types (the dataset's class map, where
+    the detections carry its classes; None: COCO ids, a torchvision detector's); a detection
+    without a class gets the box-shape rule. Outputs carry each track's class in `cls`."""
     tracker.reset()
     offsets = detections.frame_offsets(length)
-    types = agent_types(detections.cls, detections.xywh)
-    frames, ids, boxes = [], [], []
+    types = agent_types(detections.cls, detections.xywh, mapping=agent_of)
+    frames, ids, boxes, classes = [], [], [], []
     for f in range(1, length + 1):
         a, b = offsets[f], offsets[f + 1]
         frame_features = None
         if features is not None and b > a and not np.isnan(features[a:b]).any():
             frame_features = features[a:b]
         out_ids, out_boxes = tracker.update(detections.xywh[a:b], detections.conf[a:b],
-                                            types[a:b], frame_features)
+                                            types[a:b], frame_features, detections.cls[a:b])
         frames.append(np.full(len(out_ids), f))
         ids.append(out_ids)
         boxes.append(out_boxes)
+        classes.append(tracker.output_classes)
     outputs = Boxes.sorted_by_frame(
         frame=np.concatenate(frames).astype(np.int64), id=np.concatenate(ids).astype(np.int64),
         xywh=np.vstack(boxes) if boxes else np.zeros((0, 4)),
         conf=np.ones(sum(len(i) for i in ids)),
+        cls=np.concatenate(classes).astype(np.int64) if classes else np.zeros(0, np.int64),
     )
     stage_ns = {s: np.asarray(tracker.timings[s], np.int64) for s in STAGES}
     return TrackResult(name, outputs, length, stage_ns, len(detections) / max(length, 1))
@@ -128,23 +134,25 @@ def time_passes(trackers: list[RoadTrack], name: str, detections: Boxes, length:
                 features: np.ndarray | None = None, repeats: int = 1,
                 labels: list[str] | None = None,
                 on_done: Callable[[int, Timing], None] | None = None,
-                warmup: bool = True) -> list[Timing]:
+                warmup: bool = True,
+                agent_of: dict[int, AgentType] | None = None) -> list[Timing]:
     """Time every tracker on the same detections: a warm-up pass each (numba's cached kernels
     load, caches fill), then `repeats` round-robin rounds. Passes of one tracker must give
     identical outputs: the tracker is deterministic, so a difference is a bug. `on_done(i,
     timing)` is called as soon as tracker i's last pass is done (its unit can be saved then,
     so an interrupt loses as little as the round-robin allows). `warmup=False` skips the
-    warm-up: for callers that want the outputs, not the times (`harness tune`'s trials)."""
+    warm-up: for callers that want the outputs, not the times (`harness tune`'s trials).
+    `agent_of`: as in `track_sequence`."""
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
     pin_threads()
     for tracker in trackers if warmup else ():
-        track_sequence(tracker, name, detections, length, features)  # warm-up, untimed
+        track_sequence(tracker, name, detections, length, features, agent_of)  # warm-up
     passes: list[list[TrackResult]] = [[] for _ in trackers]
     timings: list[Timing] = []
     for round_ in range(repeats):
         for i, (tracker, own) in enumerate(zip(trackers, passes, strict=True)):
-            own.append(track_sequence(tracker, name, detections, length, features))
+            own.append(track_sequence(tracker, name, detections, length, features, agent_of))
             if round_ == repeats - 1:
                 if not all(_same_outputs(own[0].outputs, other.outputs) for other in own[1:]):
                     label = labels[i] if labels else f"{name}, tracker {i}"

@@ -27,6 +27,7 @@ from roadtrack.harness.detection.stage import (
     load_detections,
     make_embedder,
 )
+from roadtrack.harness.runs.classes import agent_map, dataset_classes
 from roadtrack.harness.runs.experiments import Unit
 from roadtrack.harness.runs.track import Timing, make_tracker, time_passes
 
@@ -101,10 +102,10 @@ def _detections(unit: Unit, min_score: float | None
     return seq, detector, dets, features, stage
 
 
-def _record(unit: Unit, timing: Timing, n_dets: int, detector: Detector,
+def _record(unit: Unit, timing: Timing, n_dets: int, seq: Sequence, detector: Detector,
             stage: StageResult) -> dict[str, Any]:
     """Write the median pass's outputs, then the record (last: it marks the unit complete)."""
-    write_results(unit.outputs, timing.median.outputs)
+    write_results(unit.outputs, dataset_classes(timing.median.outputs, seq, detector))
     record = {
         "unit": unit.key, "experiment": unit.experiment, "variant": unit.variant,
         "motion": unit.motion, "dataset": unit.dataset, "split": unit.split,
@@ -134,10 +135,10 @@ def run_group(group: tuple[Unit, ...]) -> list[dict[str, Any]]:
     records: list[dict[str, Any]] = []
 
     def save(i: int, timing: Timing) -> None:  # each unit's files as soon as it is done
-        records.append(_record(group[i], timing, len(dets), detector, stage))
+        records.append(_record(group[i], timing, len(dets), seq, detector, stage))
 
     time_passes(trackers, unit.sequence, dets, seq.info.length, features, unit.repeats,
-                [u.key for u in group], on_done=save)
+                [u.key for u in group], on_done=save, agent_of=agent_map(seq, detector))
     return records
 
 

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from roadtrack.datasets.boxes import Boxes
-from roadtrack.datasets.rules import CLASSWISE_RULES, ClasswiseRules
+from roadtrack.datasets.rules import CLASSWISE_RULES, ClasswiseRules, classwise_rules_for
 from roadtrack.datasets.sequence import Sequence as DataSequence
 from roadtrack.harness.scoring.evaldata import (
     SeqEval,
@@ -28,7 +29,13 @@ from roadtrack.harness.scoring.evaldata import (
     seq_eval,
 )
 from roadtrack.harness.scoring.metrics.base import Metric, Raw
-from roadtrack.harness.scoring.score import Scores, default_metrics
+from roadtrack.harness.scoring.score import (
+    Scores,
+    default_metrics,
+    gt_sequences,
+    read_tracker_file,
+    tracker_file,
+)
 from roadtrack.harness.scoring.similarity import EPS, frame_pairs, pair_ious
 
 CLASS_AVERAGED = "cls_comb_cls_av"  # TrackEval's names for the two class combinations
@@ -234,3 +241,19 @@ def classwise_rules(seq: DataSequence) -> ClasswiseRules | None:
     if seq.classes is None or seq.benchmark.upper() not in CLASSWISE_RULES:
         return None
     return CLASSWISE_RULES[seq.benchmark.upper()]
+
+
+def load_classwise_inputs(
+    benchmark: str, gt_root: str | Path, tracker_dir: str | Path,
+    sequences: list[str] | None = None,
+) -> tuple[list[ClassSequenceInput], list[str], ClasswiseRules]:
+    """`harness score`'s inputs for class-wise scoring: each gt sequence (with its ignored
+    regions) and `<tracker_dir>/<SEQ>.txt` read with its class column; the sequences only the
+    server can score; the benchmark's class-wise rules."""
+    gts, server_only = gt_sequences(benchmark, gt_root, tracker_dir, sequences)
+    rules = classwise_rules_for(benchmark)
+    inputs = [ClassSequenceInput(
+        name, seq.gt, read_tracker_file(tracker_file(tracker_dir, name), benchmark,
+                                        seq.info.length, classes=True),
+        seq.ignored, seq.info.length) for name, seq in gts.items()]
+    return inputs, server_only, rules

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
 from roadtrack.datasets.atomic import write_text_atomic
 from roadtrack.harness.scoring.score import COLUMNS, COMBINED, Scores
+
+if TYPE_CHECKING:
+    from roadtrack.harness.scoring.classwise import ClasswiseScores
 
 COUNT_COLUMNS = {"MT", "PT", "ML", "FP", "FN", "IDSW", "Frag", "GT_Dets", "GT_IDs"}
 
@@ -57,3 +61,30 @@ def write_json(scores: Scores, path: str | Path, extra: dict | None = None) -> N
 
 def write_csv(scores: Scores, path: str | Path) -> None:
     write_text_atomic(path, score_frame(scores).to_csv(float_format="%.6f"))
+
+
+def format_classwise(scores: ClasswiseScores) -> str:
+    """Every class (detection-averaged, TrackEval's cls_comb_det_av, per sequence), then each
+    class, then the two class averages."""
+    parts = ["all classes (detection-averaged):", format_table(scores)]
+    for name, own in scores.classes.items():
+        parts += ["", f"class {name}:", format_table(own)]
+    averages = Scores(sequences=dict(scores.class_averages))
+    parts += ["", "class averages (TrackEval's cls_comb_cls_av: mean of the classes' values; "
+              "cls_comb_det_av: their boxes pooled):", format_table(averages)]
+    return "\n".join(parts)
+
+
+def classwise_frame(scores: ClasswiseScores) -> pd.DataFrame:
+    """One table: a `class` column ("all", each class, the averages) before the sequence."""
+    frames = [score_frame(scores).assign(**{"class": "all"})]
+    frames += [score_frame(own).assign(**{"class": name}) for name, own in scores.classes.items()]
+    averages = score_frame(Scores(sequences=dict(scores.class_averages)))
+    frames.append(averages.assign(**{"class": list(averages.index)}).rename(
+        index=lambda _: COMBINED))
+    frame = pd.concat(frames).reset_index().set_index(["class", "sequence"])
+    return frame
+
+
+def write_classwise_csv(scores: ClasswiseScores, path: str | Path) -> None:
+    write_text_atomic(path, classwise_frame(scores).to_csv(float_format="%.6f"))

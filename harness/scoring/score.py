@@ -6,12 +6,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from roadtrack.datasets import kitti
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.folders import split_folder_named
 from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.registry import open_folder
 from roadtrack.datasets.rules import EvalRules, rules_for
-from roadtrack.datasets.sequence import check_sequence_name
+from roadtrack.datasets.sequence import Sequence, check_sequence_name
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.scoring.evaldata import prepare
 from roadtrack.harness.scoring.metrics.base import Metric, Raw
@@ -112,17 +113,32 @@ def _train_without_gt(folder: Path) -> DataError:
     )
 
 
-def load_folder_inputs(
-    benchmark: str, gt_root: str | Path, tracker_dir: str | Path, sequences: list[str] | None = None
-) -> FolderInputs:
-    """Pair each gt sequence with `<tracker_dir>/<SEQ>.txt`, checking frames against its length.
+def read_tracker_file(path: Path, benchmark: str, length: int, classes: bool = False) -> Boxes:
+    """A tracker's output for one sequence: KITTI's own tracking format for KITTI (as TrackEval
+    reads it; a comma-separated MOTChallenge file, what `harness run` writes, is read as that),
+    else MOTChallenge's; `classes`: with its class column."""
+    if benchmark.upper() == "KITTI" and not _comma_separated(path):
+        return kitti.read_results(path, length=length)
+    return read_results(path, length=length, classes=classes)
 
-    The sequences under `gt_root` are what datasets/ finds there for `benchmark` (split folders
-    in MOTChallenge layout; for TRAF also the raw files). gt of which the benchmark's rules keep
-    no box at all is refused (see `scorable`), and so is a train sequence without gt (see
-    `folders.split_of`): only a test sequence is left to the server.
+
+def _comma_separated(path: Path) -> bool:
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for line in handle:
+            if line.strip():
+                return "," in line
+    return False
+
+
+def gt_sequences(
+    benchmark: str, gt_root: str | Path, tracker_dir: str | Path, sequences: list[str] | None = None
+) -> tuple[dict[str, Sequence], list[str]]:
+    """(the gt sequences under `gt_root` to score, by name; those only the server can score).
+
+    The sequences are what datasets/ finds there for `benchmark` (split folders in
+    MOTChallenge layout; for TRAF, DETRAC and KITTI also their raw files); a train sequence
+    without gt is refused (see `folders.split_of`): only a test sequence is left to the server.
     """
-    rules = rules_for(benchmark)
     gt_root, tracker_dir = Path(gt_root), Path(tracker_dir)
     if not tracker_dir.is_dir():
         raise DataError(tracker_dir, "tracker folder not found: expected <SEQ>.txt files in it")
@@ -143,12 +159,29 @@ def load_folder_inputs(
             server_only.append(name)
         else:
             gts[name] = seq
+    return gts, server_only
+
+
+def tracker_file(tracker_dir: str | Path, name: str) -> Path:
+    path = Path(tracker_dir) / f"{name}.txt"
+    if not path.is_file():
+        raise DataError(path, f"no tracker output for sequence {name}")
+    return path
+
+
+def load_folder_inputs(
+    benchmark: str, gt_root: str | Path, tracker_dir: str | Path, sequences: list[str] | None = None
+) -> FolderInputs:
+    """Pair each gt sequence with `<tracker_dir>/<SEQ>.txt`, checking frames against its length.
+
+    The sequences are `gt_sequences`'; gt of which the benchmark's rules keep no box at all is
+    refused (see `scorable`).
+    """
+    gts, server_only = gt_sequences(benchmark, gt_root, tracker_dir, sequences)
+    rules = rules_for(benchmark)
     check_scorable(rules, [seq.gt for seq in gts.values()], gt_root)
     inputs = []
     for name, seq in gts.items():
-        result_file = tracker_dir / f"{name}.txt"
-        if not result_file.is_file():
-            raise DataError(result_file, f"no tracker output for sequence {name}")
-        tracker = read_results(result_file, length=seq.info.length)
+        tracker = read_tracker_file(tracker_file(tracker_dir, name), benchmark, seq.info.length)
         inputs.append(SequenceInput(name, seq.gt, tracker, seq.info.length))
     return FolderInputs(inputs, server_only)

@@ -127,15 +127,18 @@ class TrackingData:
     min_score: float | None
     cache: Any = None  # a StageCache, or None for none
     detections: dict[tuple[str, int], Any] = field(default_factory=dict)
+    agent_of: dict[tuple[str, int], Any] = field(default_factory=dict)  # their class -> agent
 
     def __post_init__(self) -> None:
         from roadtrack.harness.detection.stage import detector_for, load_detections
+        from roadtrack.harness.runs.classes import agent_map
 
         for seq in self.seqs:
             for seed in range(self.seeds):
                 detector = detector_for(self.specs[seq.name], seed)
                 boxes, _, _ = load_detections(seq, detector, self.min_score, self.cache)
                 self.detections[seq.name, seed] = boxes
+                self.agent_of[seq.name, seed] = agent_map(seq, detector)
 
     @property
     def names(self) -> list[str]:
@@ -155,7 +158,8 @@ class TrackingData:
             for seq in self.seqs:
                 # the one tracking path (runs/track.py), one pass: outputs, not times
                 (timing,) = time_passes([tracker], seq.name, self.detections[seq.name, seed],
-                                        seq.info.length, warmup=False)
+                                        seq.info.length, warmup=False,
+                                        agent_of=self.agent_of[seq.name, seed])
                 inputs.append(SequenceInput(seq.name, seq.gt, timing.median.outputs,
                                             seq.info.length))
             combined = score(inputs, self.seqs[0].rules).combined

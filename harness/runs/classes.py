@@ -1,0 +1,45 @@
+"""Classes from detections to outputs: which agent types the tracker sees, which class an
+output track carries.
+
+A detector reports either the dataset's own class ids (`Detector.class_map(seq)` is the
+sequence's class map: gt-noise, a dataset's own detection files) or COCO ids (None: the
+torchvision detectors). Agent types come from whichever it is; an output track's class is the
+dataset's class of its last matched detection, through the agent type where the detector spoke
+COCO, and -1 where the dataset is not scored by class (TRAF, MOT15, MOT16/17/20), so their
+files stay as they were.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.rules import CLASSWISE_RULES
+from roadtrack.datasets.sequence import Sequence
+from roadtrack.harness.detection.base import Detector
+from roadtrack.trackers.agents import AgentType, agent_types_from_classes
+
+
+def agent_map(seq: Sequence, detector: Detector) -> dict[int, AgentType] | None:
+    """class id -> agent type for the detections' class column (None: COCO ids)."""
+    vocabulary = detector.class_map(seq)
+    return None if vocabulary is None else vocabulary.agent_of()
+
+
+def dataset_classes(outputs: Boxes, seq: Sequence, detector: Detector) -> Boxes:
+    """`outputs` with `cls` in the dataset's class ids (-1: none, or not scored by class).
+
+    MOT16/17/20 have a class map (their gt's classes give agent types) but are scored for
+    pedestrians only, and TrackEval refuses their tracker files with a class above 1: their
+    outputs keep -1, as before."""
+    if seq.classes is None or seq.benchmark.upper() not in CLASSWISE_RULES:
+        return replace(outputs, cls=np.full(len(outputs), -1, np.int64))
+    if detector.class_map(seq) is not None:
+        return outputs
+    agents = agent_types_from_classes(outputs.cls)
+    lookup = {int(a): seq.classes.class_of_agent(int(a)) for a in AgentType}
+    cls = np.array([lookup[int(a)] for a in agents], np.int64).reshape(-1)
+    cls[outputs.cls < 0] = -1
+    return replace(outputs, cls=cls)
