@@ -49,11 +49,11 @@ def _pick(folder: Path, records: list[dict[str, Any]], sequence: str, experiment
 def cmd_render(args: argparse.Namespace) -> int:
     import yaml
 
-    from roadtrack.datasets.motfiles import read_results
     from roadtrack.datasets.textio import DataError
     from roadtrack.harness.report.render import render_tracks
     from roadtrack.harness.runs.experiments import slug
     from roadtrack.harness.runs.units import load_sequence
+    from roadtrack.harness.scoring.score import read_tracker_file
 
     folder = Path(args.run)
     spec_path = folder / "config.yaml"
@@ -72,8 +72,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     for record in picked:
         seq = load_sequence(record["dataset"], str(root), record["sequence"], record["split"],
                             None)
-        outputs = read_results(folder / record["outputs"], length=seq.info.length,
-                               classes=seq.classes is not None)
+        outputs = read_tracker_file(folder / record["outputs"], seq.benchmark,
+                                    seq.info.length, classes=seq.classes is not None)
         base = (Path(args.out) if args.out else
                 folder / "render" / record["experiment"] / slug(record["variant"]))
         out = base / (f"{seq.name}.mp4" if args.mp4 else seq.name)

@@ -266,8 +266,10 @@ def print_run(run: Run) -> None:
 
 def run_json(run: Run) -> dict[str, Any]:
     """One shape for any number of experiments and variants: per experiment, per variant, the
-    `harness score` JSON (`sequences`, `combined`) plus `fps` and `detections`; with several
-    seeds, that per seed under the variant's `seeds` (keys: the seeds as text)."""
+    `harness score` JSON (`sequences`, `combined`, and where the dataset has classes
+    `classes` and `class_averages`) plus `fps` and `detections`; with several seeds, that per
+    seed under the variant's `seeds` (keys: the seeds as text)."""
+    from roadtrack.harness.scoring.classwise import CLASS_AVERAGED, DET_AVERAGED
     from roadtrack.harness.scoring.report import metric_dict
     from roadtrack.harness.scoring.score import COMBINED
 
@@ -293,6 +295,18 @@ def run_json(run: Run) -> dict[str, Any]:
             variant["fps"]["combined"] = float(row["FPS"])
         else:
             variant["sequences"][row["sequence"]] = metric_dict(row)
+    for row in run.class_metrics.to_dict("records"):  # as `harness score` writes classes
+        variant = entries[(row["experiment"], row["variant"], int(row["seed"]))]
+        name = str(row["class"])
+        if name in (CLASS_AVERAGED, DET_AVERAGED):
+            variant.setdefault("class_averages", {})[name] = metric_dict(row)
+            continue
+        own = variant.setdefault("classes", {}).setdefault(name, {"sequences": {},
+                                                                  "combined": {}})
+        if row["sequence"] == COMBINED:
+            own["combined"] = metric_dict(row)
+        else:
+            own["sequences"][row["sequence"]] = metric_dict(row)
     return {"run": str(run.folder), "experiments": experiments}
 
 

@@ -12,10 +12,14 @@ files stay as they were.
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
+from roadtrack.datasets import kitti
 from roadtrack.datasets.boxes import Boxes
+from roadtrack.datasets.classes import KITTI_CLASS_MAP
+from roadtrack.datasets.motfiles import write_results
 from roadtrack.datasets.rules import CLASSWISE_RULES
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.harness.detection.base import Detector
@@ -43,3 +47,14 @@ def dataset_classes(outputs: Boxes, seq: Sequence, detector: Detector) -> Boxes:
     cls = np.array([lookup[int(a)] for a in agents], np.int64).reshape(-1)
     cls[outputs.cls < 0] = -1
     return replace(outputs, cls=cls)
+
+
+def write_outputs(path: str | Path, outputs: Boxes, seq: Sequence) -> None:
+    """A unit's outputs in its benchmark's tracker format, as TrackEval reads it: KITTI's own
+    tracking format for KITTI (a track without a class is written `Misc`, which no class
+    scores), MOTChallenge's everywhere else."""
+    if seq.benchmark.upper() != "KITTI":
+        write_results(path, outputs)
+        return
+    misc = KITTI_CLASS_MAP.id_of("misc")
+    kitti.write_results(path, replace(outputs, cls=np.where(outputs.cls < 0, misc, outputs.cls)))

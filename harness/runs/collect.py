@@ -7,11 +7,11 @@ resumed or distributed run scores exactly as one that ran straight through.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from roadtrack.datasets.motfiles import read_results
 from roadtrack.datasets.textio import DataError
 from roadtrack.harness.runs.config import Config
 from roadtrack.harness.runs.experiments import Unit, variants
@@ -21,7 +21,13 @@ from roadtrack.harness.scoring.classwise import (
     classwise_rules,
     score_classwise,
 )
-from roadtrack.harness.scoring.score import COLUMNS, COMBINED, SequenceInput, score
+from roadtrack.harness.scoring.score import (
+    COLUMNS,
+    COMBINED,
+    SequenceInput,
+    read_tracker_file,
+    score,
+)
 
 KEY_COLUMNS = ("experiment", "label", "dataset", "split", "variant", "motion", "params",
                "seed", "detections", "sequence")
@@ -72,12 +78,11 @@ def _scored(seqs: dict[str, Any], scored: list[Unit]) -> tuple[Any, Any]:
     rules = classwise_rules(first)
     with_gt = [u for u in scored if seqs[u.sequence].gt is not None]
     if rules is None:
-        inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt,
-                                read_results(u.outputs, length=u.frames), u.frames)
-                  for u in with_gt]
+        inputs = [SequenceInput(u.sequence, seqs[u.sequence].gt, read_tracker_file(
+            Path(u.outputs), first.benchmark, u.frames), u.frames) for u in with_gt]
         return (score(inputs, first.rules) if inputs else None), None
-    outputs = {u.sequence: read_results(u.outputs, length=u.frames, classes=True)
-               for u in with_gt}
+    outputs = {u.sequence: read_tracker_file(Path(u.outputs), first.benchmark, u.frames,
+                                             classes=True) for u in with_gt}
     if not outputs:
         return None, None
     by_class = score_classwise([ClassSequenceInput(

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 from roadtrack.datasets.atomic import write_text_atomic
-from roadtrack.datasets.motfiles import write_results
 from roadtrack.datasets.registry import get_dataset
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.harness.detection.base import Detector, Embedder
@@ -27,7 +26,7 @@ from roadtrack.harness.detection.stage import (
     load_detections,
     make_embedder,
 )
-from roadtrack.harness.runs.classes import agent_map, dataset_classes
+from roadtrack.harness.runs.classes import agent_map, dataset_classes, write_outputs
 from roadtrack.harness.runs.experiments import Unit
 from roadtrack.harness.runs.track import Timing, make_tracker, time_passes
 
@@ -105,7 +104,7 @@ def _detections(unit: Unit, min_score: float | None
 def _record(unit: Unit, timing: Timing, n_dets: int, seq: Sequence, detector: Detector,
             stage: StageResult) -> dict[str, Any]:
     """Write the median pass's outputs, then the record (last: it marks the unit complete)."""
-    write_results(unit.outputs, dataset_classes(timing.median.outputs, seq, detector))
+    write_outputs(unit.outputs, dataset_classes(timing.median.outputs, seq, detector), seq)
     record = {
         "unit": unit.key, "experiment": unit.experiment, "variant": unit.variant,
         "motion": unit.motion, "dataset": unit.dataset, "split": unit.split,
