@@ -307,15 +307,6 @@ def frame_files(xml_path: Path) -> FrameFiles:
     return FrameFiles(image_dir(xml_path), prefix="img", digits=5, suffix=".jpg", first=1)
 
 
-def frame_images(folder: Path) -> dict[int, Path]:
-    """frame -> image for DETRAC's `img00001.jpg` names in `folder` (empty if none)."""
-    files = FrameFiles(folder, prefix="img", digits=5, suffix=".jpg", first=1)
-    if not folder.is_dir():
-        return {}
-    found = {files.frame_of(p): p for p in folder.iterdir() if p.is_file()}
-    return dict(sorted((f, p) for f, p in found.items() if f is not None))
-
-
 def image_dir(xml_path: Path) -> Path:
     """The sequence's frames: the folder beside its XML file, named like it."""
     return xml_path.with_suffix("")
@@ -355,7 +346,7 @@ def load_sequence(path: str | Path, split: str | None = None,
     path = Path(path)
     name = path.stem
     split = check_split(split or split_folder_named(path) or "train")
-    images = frame_images(image_dir(path))
+    images = frame_files(path).existing()
     if path.is_file():
         xml = read_detrac_xml(path)
         gt, regions = xml.gt, xml.regions

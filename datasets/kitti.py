@@ -365,15 +365,6 @@ def frame_files(label: Path) -> FrameFiles:
     return FrameFiles(image_dir(label), prefix="", digits=6, suffix=".png", first=0)
 
 
-def frame_images(folder: Path) -> dict[int, Path]:
-    """frame (1-based) -> image for KITTI's 0-based `000000.png` names (empty if none)."""
-    files = FrameFiles(folder, prefix="", digits=6, suffix=".png", first=0)
-    if not folder.is_dir():
-        return {}
-    found = {files.frame_of(p): p for p in folder.iterdir() if p.is_file()}
-    return dict(sorted((f, p) for f, p in found.items() if f is not None))
-
-
 def list_sequences(root: str | Path, split: str) -> list[str]:
     """A split's sequences: its label files and its image folders (test has no labels)."""
     folder = split_dir(root, split)
@@ -434,7 +425,7 @@ def load_sequence(label: str | Path, split: str | None = None,
     label = Path(label)
     name, base = label.stem, base_of(label)
     split = check_split(split or split_of_folder(base) or "train")
-    images = frame_images(image_dir(label))
+    images = frame_files(label).existing()
     length, source = None, ""
     if images:
         length = len(images)

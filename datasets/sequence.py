@@ -76,6 +76,14 @@ class FrameFiles:
         number = name[len(self.prefix):len(name) - len(self.suffix)]
         return int(number) + 1 - self.first if number.isdigit() else None
 
+    def existing(self) -> dict[int, Path]:
+        """frame -> image for the files in `folder` named like frames, by frame (empty if
+        there is no such folder)."""
+        if not self.folder.is_dir():
+            return {}
+        found = {self.frame_of(p): p for p in self.folder.iterdir() if p.is_file()}
+        return dict(sorted((f, p) for f, p in found.items() if f is not None))
+
 
 @dataclass
 class Sequence:
@@ -115,11 +123,7 @@ class Sequence:
         """Frames in img1/ (or seqinfo's imDir, or `frame_files`), sorted by name; empty if
         there are none."""
         if self.frame_files is not None:
-            folder = self.frame_files.folder
-            if not folder.is_dir():
-                return []
-            return sorted(p for p in folder.iterdir()
-                          if p.is_file() and self.frame_files.frame_of(p) is not None)
+            return sorted(self.frame_files.existing().values())
         if self.folder is None:
             return []
         image_dir = self.folder / self.info.im_dir

@@ -34,6 +34,7 @@ from roadtrack.harness.scoring.score import (
     default_metrics,
     gt_sequences,
     read_tracker_file,
+    summarize,
     tracker_file,
 )
 from roadtrack.harness.scoring.similarity import EPS, frame_pairs, pair_ious
@@ -159,13 +160,6 @@ class ClasswiseScores:
         return out
 
 
-def _summarize(metrics: list[Metric], raw: dict[str, Raw]) -> dict[str, float | int]:
-    out: dict[str, float | int] = {}
-    for metric in metrics:
-        out.update(metric.summarize(raw[metric.name]))
-    return out
-
-
 def _combine(metrics: list[Metric], raws: list[dict[str, Raw]]) -> dict[str, Raw]:
     """Raw fields combined, over sequences or (detection-averaged) over classes alike."""
     return {m.name: m.combine([r[m.name] for r in raws]) for m in metrics}
@@ -211,15 +205,15 @@ def score_classwise(
                                      seq.length, seq.name)
             raw = {m.name: m.evaluate(prepared) for m in metrics}
             scores.raw[seq.name] = raw
-            scores.sequences[seq.name] = _summarize(metrics, raw)
+            scores.sequences[seq.name] = summarize(metrics, raw)
         combined = _combine(metrics, list(scores.raw.values()))
-        scores.combined = _summarize(metrics, combined)
+        scores.combined = summarize(metrics, combined)
         result.classes[class_name] = scores
         result.class_raw[class_name] = combined
 
     for seq in seqs:
         raw = _combine(metrics, [result.classes[c].raw[seq.name] for c in names])
-        result.sequences[seq.name] = _summarize(metrics, raw)
+        result.sequences[seq.name] = summarize(metrics, raw)
     class_combined = [result.class_raw[c] for c in names]
     class_averaged: dict[str, float | int] = {}
     for m in metrics:
@@ -227,7 +221,7 @@ def score_classwise(
         class_averaged.update(m.report(m.combine_classes_class_averaged(finals)))
     det_raw = {m.name: m.combine_classes_det_averaged([r[m.name] for r in class_combined])
                for m in metrics}
-    det_averaged = _summarize(metrics, det_raw)
+    det_averaged = summarize(metrics, det_raw)
     result.class_averages = {CLASS_AVERAGED: class_averaged, DET_AVERAGED: det_averaged}
     result.combined = dict(det_averaged)
     return result

@@ -52,6 +52,20 @@ def _quiet_evaluator() -> Any:
     })
 
 
+def _evaluate(evaluator: Any, dataset: Any, dataset_name: str, tracker: str) -> dict:
+    """HOTA, CLEAR, Identity (and Count) of one tracker, quietly; TrackEval's failure raised."""
+    import trackeval  # noqa: PLC0415 - optional test extra
+
+    quiet = {"PRINT_CONFIG": False}
+    metrics = [trackeval.metrics.HOTA(), trackeval.metrics.CLEAR(quiet),
+               trackeval.metrics.Identity(quiet)]
+    with contextlib.redirect_stdout(io.StringIO()):
+        results, messages = evaluator.evaluate([dataset], metrics)
+    if messages[dataset_name][tracker] != "Success":
+        raise RuntimeError(f"TrackEval failed: {messages[dataset_name][tracker]}")
+    return results[dataset_name][tracker]
+
+
 def trackeval_folder(
     rules: EvalRules, gt_root: Path, tracker_dir: Path, lengths: dict[str, int]
 ) -> dict[str, dict]:
@@ -71,17 +85,7 @@ def trackeval_folder(
             "OUTPUT_FOLDER": out, "BENCHMARK": _te_benchmark(rules), "SKIP_SPLIT_FOL": True,
             "SEQ_INFO": dict(lengths), **quiet,
         })
-        metrics = [
-            trackeval.metrics.HOTA(),
-            trackeval.metrics.CLEAR(quiet),
-            trackeval.metrics.Identity(quiet),
-        ]
-        with contextlib.redirect_stdout(io.StringIO()):
-            results, messages = evaluator.evaluate([dataset], metrics)
-    per_tracker = results["MotChallenge2DBox"][tracker_dir.name]
-    message = messages["MotChallenge2DBox"][tracker_dir.name]
-    if message != "Success":
-        raise RuntimeError(f"TrackEval failed: {message}")
+        per_tracker = _evaluate(evaluator, dataset, "MotChallenge2DBox", tracker_dir.name)
     return {seq: value["pedestrian"] for seq, value in per_tracker.items()}
 
 
@@ -119,18 +123,7 @@ def trackeval_kitti_folder(
             "CLASSES_TO_EVAL": list(classes), "PRINT_CONFIG": False,
         })
         dataset.should_classes_combine = True  # eval.py then adds cls_comb_cls_av, _det_av
-        quiet = {"PRINT_CONFIG": False}
-        metrics = [
-            trackeval.metrics.HOTA(),
-            trackeval.metrics.CLEAR(quiet),
-            trackeval.metrics.Identity(quiet),
-        ]
-        with contextlib.redirect_stdout(io.StringIO()):
-            results, messages = evaluator.evaluate([dataset], metrics)
-    message = messages["Kitti2DBox"][tracker_dir.name]
-    if message != "Success":
-        raise RuntimeError(f"TrackEval failed: {message}")
-    res = results["Kitti2DBox"][tracker_dir.name]
+        res = _evaluate(evaluator, dataset, "Kitti2DBox", tracker_dir.name)
     return {
         "classes": {c: {seq: value[c] for seq, value in res.items()} for c in classes},
         "class_averages": {key: res["COMBINED_SEQ"][key] for key in CLASS_AVERAGES},

@@ -59,7 +59,8 @@ class Scores:
         return out
 
 
-def _summarize(metrics: list[Metric], raw: dict[str, Raw]) -> dict[str, float | int]:
+def summarize(metrics: list[Metric], raw: dict[str, Raw]) -> dict[str, float | int]:
+    """Every metric's reported numbers from its raw fields, in one row."""
     out: dict[str, float | int] = {}
     for metric in metrics:
         out.update(metric.summarize(raw[metric.name]))
@@ -82,12 +83,12 @@ def score(
     for seq in sorted(sequences, key=lambda s: s.name):
         raw = evaluate_sequence(seq, rules, metrics)
         result.raw[seq.name] = raw
-        result.sequences[seq.name] = _summarize(metrics, raw)
+        result.sequences[seq.name] = summarize(metrics, raw)
     if result.raw:
         combined = {
             m.name: m.combine([r[m.name] for r in result.raw.values()]) for m in metrics
         }
-        result.combined = _summarize(metrics, combined)
+        result.combined = summarize(metrics, combined)
     return result
 
 
