@@ -284,3 +284,20 @@ def test_harness_run_end_to_end(tmp_path: Path, capsys) -> None:
     assert variant["combined"]["GT_Dets"] == 2 * 5 * FRAMES and variant["combined"]["MOTA"] > 50
     outputs = Path(payload["run"]) / "outputs" / "mycam" / "constvel" / "MYCAM-train"
     assert (outputs / "roadtrack" / "data" / "cam01.txt").is_file()
+    assert set(variant["classes"]) == {"car", "van", "bus", "others"}
+
+
+def test_a_worker_process_writes_the_described_classes(tmp_path: Path, capsys) -> None:
+    """Spawned workers find the description: the outputs carry its class ids, and every
+    scored class is tracked (a worker without it would write class -1 and score nothing)."""
+    make_dataset(tmp_path / "data")
+    out = tmp_path / "run.json"
+    assert main(["run", "--motion", "constvel", "--dataset", "mycam", "--data-root",
+                 str(tmp_path / "data"), "--detections", "gt-noise:clean", "--out",
+                 str(tmp_path / "runs"), "--executor", "process", "--workers", "1",
+                 "--no-progress", "--json", str(out)]) == 0
+    payload = json.loads(out.read_text())
+    classes = payload["experiments"]["mycam"]["variants"]["constvel"]["classes"]
+    assert all(own["combined"]["MOTA"] > 50 for own in classes.values()), classes
+    (output,) = Path(payload["run"]).glob("outputs/mycam/constvel/MYCAM-train/*/data/cam01.txt")
+    assert {int(line.split(",")[7]) for line in output.read_text().splitlines()} <= {1, 2, 3, 4}
