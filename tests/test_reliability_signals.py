@@ -384,3 +384,25 @@ def test_a_dask_run_whose_scheduler_dies_stops_with_a_resume_message(tmp_path: P
     time.sleep(2)  # the units submitted
     sched.kill()
     _lost(tmp_path, proc, "lost the connection to the Dask scheduler")
+
+
+def test_an_interrupt_wrapped_by_numba_is_an_interrupt() -> None:
+    """A Ctrl-C landing while numba loads a cached kernel surfaces as a SystemError chained to
+    the KeyboardInterrupt: it must stop a run as an interrupt (exit 130), and a SystemError of
+    its own must not."""
+    from roadtrack.harness.runs.executors import Interrupted, interrupt_within
+
+    def wrapped(inner: BaseException) -> SystemError:
+        try:
+            try:
+                raise inner
+            except BaseException as exc:
+                raise SystemError("returned a result with an exception set") from exc
+        except SystemError as outer:
+            return outer
+
+    found = interrupt_within(wrapped(Interrupted("interrupted", signal.SIGTERM)))
+    assert isinstance(found, Interrupted) and found.signum == signal.SIGTERM
+    assert isinstance(interrupt_within(wrapped(KeyboardInterrupt())), KeyboardInterrupt)
+    assert interrupt_within(wrapped(ValueError("x"))) is None
+    assert interrupt_within(SystemError("plain")) is None

@@ -18,7 +18,11 @@ import sys
 import warnings
 from collections.abc import Sequence as Seq
 
-from roadtrack.harness.runs.executors import ExecutorLost, terminate_as_interrupt
+from roadtrack.harness.runs.executors import (
+    ExecutorLost,
+    interrupt_within,
+    terminate_as_interrupt,
+)
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
@@ -78,11 +82,15 @@ def main(argv: Seq[str] | None = None) -> int:
     except ExecutorLost as exc:  # says what is complete and that a rerun resumes
         print(f"harness {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM raised as Interrupted
+    except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C, or SIGTERM as Interrupted
+        interrupt = interrupt_within(exc)  # a SystemError wrapping one (numba): the same
+        if interrupt is None:
+            raise
         # A run's phase says what it keeps; stopped anywhere else, nothing is half-written.
-        line = str(exc) if exc.args else "interrupted; run the same command again to resume"
+        line = (str(interrupt) if interrupt.args
+                else "interrupted; run the same command again to resume")
         print(f"harness {args.command}: {line}", file=sys.stderr)
-        return 128 + getattr(exc, "signum", signal.SIGINT)
+        return 128 + getattr(interrupt, "signum", signal.SIGINT)
 
 
 if __name__ == "__main__":  # pragma: no cover

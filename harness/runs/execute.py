@@ -21,7 +21,12 @@ import yaml
 from roadtrack.datasets.atomic import write_text_atomic
 from roadtrack.harness.runs.collect import collect
 from roadtrack.harness.runs.config import Config
-from roadtrack.harness.runs.executors import ExecutorLost, Interrupted, execute
+from roadtrack.harness.runs.executors import (
+    ExecutorLost,
+    Interrupted,
+    execute,
+    interrupt_within,
+)
 from roadtrack.harness.runs.experiments import Unit, slug
 from roadtrack.harness.runs.fingerprint import fingerprint
 from roadtrack.harness.runs.plan import code_hash, plan, resolved, run_folder
@@ -117,9 +122,12 @@ def _drive(fn: Callable, items: list[Any], options: RunOptions, desc: str) -> li
             bar.frames_done += sum(u.frames for u in _units_of(item))
             bar.set_postfix_str(f"frames {bar.frames_done}/{bar.frames_total}", refresh=False)
             bar.update(len(_units_of(item)))
-    except KeyboardInterrupt as exc:
+    except (KeyboardInterrupt, SystemError) as exc:
+        interrupt = interrupt_within(exc)
+        if interrupt is None:  # a SystemError of its own: a crash, shown as one
+            raise
         _close(stream)  # before counting: no worker may still be writing
-        signum = getattr(exc, "signum", signal.SIGINT)
+        signum = getattr(interrupt, "signum", signal.SIGINT)
         raise Interrupted(f"interrupted: {_standing(items)}", signum) from None
     except ExecutorLost as exc:
         _close(stream)

@@ -46,6 +46,19 @@ class Interrupted(KeyboardInterrupt):
         self.signum = signum
 
 
+def interrupt_within(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C (or SIGTERM) inside `exc`, if it is what `exc` wraps: a signal that lands
+    while numba's dispatcher loads a cached kernel comes out as a SystemError chained to the
+    KeyboardInterrupt, and is an interrupt all the same, not a crash."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 class ExecutorLost(RuntimeError):
     """The executor can run no more units (no Dask worker, scheduler gone, a pool worker
     killed): not bad input, and resumable; the message says what is complete."""
