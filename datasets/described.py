@@ -48,6 +48,7 @@ from .rules import (
 )
 from .sequence import Sequence
 from .textio import DataError, Table, read_table, read_text
+from .yamlkeys import line_of, node_lines
 
 DESCRIPTION_FILE = "dataset.yaml"  # <root>/<BENCH>/dataset.yaml
 IGNORED_FILE = "ignored.txt"  # <SEQ>/gt/ignored.txt: frame,x,y,w,h; frame 0 is every frame
@@ -297,36 +298,12 @@ def _lines(path: Path, text: str) -> dict[str, int]:
         problem = getattr(exc, "problem", None) or str(exc)
         raise DataError(path, f"not valid YAML: {problem}",
                         None if mark is None else mark.line + 1) from None
-    lines: dict[str, int] = {}
 
-    def walk(node: yaml.Node, prefix: str) -> None:
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                key = f"{prefix}{k.value}"
-                line = k.start_mark.line + 1
-                if key in lines:
-                    raise DataError(path, f"duplicate key {key!r} (lines {lines[key]} and "
-                                          f"{line}): YAML would silently keep only the later "
-                                          "one", line)
-                lines[key] = line
-                walk(v, key + ".")
-        elif isinstance(node, yaml.SequenceNode):
-            for i, v in enumerate(node.value):
-                lines.setdefault(f"{prefix}{i}", v.start_mark.line + 1)
-                walk(v, f"{prefix}{i}.")
+    def repeated(key: str, first: int, line: int) -> None:
+        raise DataError(path, f"duplicate key {key!r} (lines {first} and {line}): YAML would "
+                              "silently keep only the later one", line)
 
-    if root is not None:
-        walk(root, "")
-    return lines
-
-
-def _line_of(lines: dict[str, int], key: str) -> int | None:
-    """The line of `key`, else of its nearest enclosing key that has one."""
-    while key:
-        if key in lines:
-            return lines[key]
-        key = key.rpartition(".")[0]
-    return None
+    return node_lines(root, repeated)
 
 
 def load_description(path: str | Path) -> Description:
@@ -345,7 +322,7 @@ def load_description(path: str | Path) -> Description:
                                          f"benchmark: {path.parent.name} if that is an "
                                          "upper-case name, or rename the folder", key)
     except DescriptionError as exc:
-        raise DataError(path, exc.reason, _line_of(lines, exc.key)) from None
+        raise DataError(path, exc.reason, line_of(lines, exc.key)) from None
     return desc
 
 
@@ -388,7 +365,7 @@ def scan(root: str | Path) -> Scan:
         if desc.name in found:
             broken[folder.name.lower()] = DataError(
                 path, f"name: {desc.name!r} is also the name in {found[desc.name].source}",
-                _line_of(_lines(path, read_text(path)), "name"))
+                line_of(_lines(path, read_text(path)), "name"))
             continue
         found[desc.name] = desc
     _BROKEN.update(broken)

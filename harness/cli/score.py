@@ -41,14 +41,21 @@ def cmd_score(args: argparse.Namespace) -> int:
     rules = CLASSWISE_RULES.get(args.benchmark)
     if args.classes or (rules is not None and rules.primary):
         return _classwise(args)
-    from roadtrack.harness.scoring.report import format_table, write_csv, write_json
+    from roadtrack.harness.scoring.report import format_table, write_csv
     from roadtrack.harness.scoring.score import load_folder_inputs, score
 
     inputs = load_folder_inputs(args.benchmark, args.gt_root, args.tracker_dir, args.sequences)
     scores = score(inputs.sequences, rules_for(args.benchmark))
     scores.server_only = inputs.server_only
+    return _report(args, scores, format_table, write_csv)
+
+
+def _report(args: argparse.Namespace, scores, formatted, write_csv) -> int:
+    """The table on stdout (unless --quiet), --json and --csv: one way for either scoring."""
+    from roadtrack.harness.scoring.report import write_json
+
     if not args.quiet:
-        print(format_table(scores))
+        print(formatted(scores))
     if args.json:
         write_json(scores, args.json)
     if args.csv:
@@ -59,16 +66,10 @@ def cmd_score(args: argparse.Namespace) -> int:
 def _classwise(args: argparse.Namespace) -> int:
     """Class by class (TrackEval's Kitti2DBox rules), the top rows detection-averaged."""
     from roadtrack.harness.scoring.classwise import load_classwise_inputs, score_classwise
-    from roadtrack.harness.scoring.report import format_classwise, write_classwise_csv, write_json
+    from roadtrack.harness.scoring.report import format_classwise, write_classwise_csv
 
     inputs, server_only, rules = load_classwise_inputs(args.benchmark, args.gt_root,
                                                        args.tracker_dir, args.sequences)
     scores = score_classwise(inputs, rules, args.classes)
     scores.server_only = server_only
-    if not args.quiet:
-        print(format_classwise(scores))
-    if args.json:
-        write_json(scores, args.json)
-    if args.csv:
-        write_classwise_csv(scores, args.csv)
-    return 0
+    return _report(args, scores, format_classwise, write_classwise_csv)

@@ -90,13 +90,7 @@ from roadtrack.harness.detection.simulate import MOT_TO_COCO, map_classes, occlu
 
 PRESETS = PARAMETER_PRESETS
 PROBABILITIES = ("base_miss", "occlusion_miss", "small_miss", "occlusion_score")
-# Synthetic scenes (datasets/synth) label gt with agent types: pedestrian, bicycle,
-# two-wheeler, car, bus/truck -> COCO person, bicycle, motorcycle, car, bus; the three-wheeler
-# (auto-rickshaw) has no COCO class, as a COCO-trained detector would not name it either.
-SYNTH_TO_COCO = {1: 1, 2: 2, 3: 4, 5: 3, 6: 6}
-CLASS_MAPS = {"SYNTH": SYNTH_TO_COCO}  # by benchmark; others: MOT_TO_COCO
-__all__ = ["GTNoise", "PRESETS", "MOT_TO_COCO", "SYNTH_TO_COCO", "map_classes", "occlusion",
-           "preset_names"]
+__all__ = ["GTNoise", "PRESETS", "MOT_TO_COCO", "map_classes", "occlusion", "preset_names"]
 
 
 def _check(name: str, value: Any) -> float:
@@ -218,10 +212,11 @@ class GTNoise(Detector):
     @staticmethod
     def _classes(seq: Sequence) -> dict[int, int] | None:
         """gt class -> detection class: the dataset's own ids where it has a class map (the
-        detections then carry its classes, `class_map`), else the COCO ids of CLASS_MAPS."""
+        detections then carry its classes, `class_map`); without one (TRAF, MOT15: no class
+        column) MOT's default mapping, which gives -1."""
         if seq.classes is not None:
             return {c.id: c.id for c in seq.classes.classes}
-        return CLASS_MAPS.get(seq.benchmark.upper())
+        return None
 
     def class_map(self, seq: Sequence) -> ClassMap | None:
         return seq.classes

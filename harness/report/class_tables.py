@@ -19,12 +19,12 @@ from roadtrack.harness.report.tables import (
     FPS_TEXT,
     MOTA_TEXT,
     _first,
-    _formatted,
     _row,
     _run_order,
     _seeds_notes,
     _to_frame,
     _values,
+    markdown_section,
 )
 from roadtrack.harness.scoring.score import COMBINED
 
@@ -41,9 +41,7 @@ class ClassTable:
     frame: pd.DataFrame
 
     def markdown(self) -> str:
-        table = _formatted(self.frame).to_markdown(index=False, tablefmt="github",
-                                                   disable_numparse=True)
-        return f"## {self.title}\n\n{self.caption}\n\n{table}\n"
+        return markdown_section(self.title, self.caption, self.frame)
 
     def csv(self) -> str:
         return self.frame.to_csv(index=False, lineterminator="\n")

@@ -101,9 +101,8 @@ class PaperTable:
 
     def markdown(self) -> str:
         """Title, caption, then a GitHub table of the rounded rows."""
-        table = _formatted(self.frame).to_markdown(index=False, tablefmt="github",
-                                                   disable_numparse=True)
-        return f"## Table {ROMAN[self.number]}: {self.title}\n\n{self.caption}\n\n{table}\n"
+        return markdown_section(f"Table {ROMAN[self.number]}: {self.title}", self.caption,
+                                self.frame)
 
     def csv(self) -> str:
         """The tidy rows at full precision (diff exactly ours - paper); empty = not printed."""
@@ -128,6 +127,12 @@ class PaperTable:
             lines.append(" & ".join(latex_escape(str(v)) for v in row) + r" \\")
         lines += [r"\bottomrule", r"\end{tabular}", "}", r"\end{table}"]
         return "\n".join(lines) + "\n"
+
+
+def markdown_section(title: str, caption: str, frame: pd.DataFrame) -> str:
+    """`## title`, the caption, then a GitHub table of the frame's rounded rows."""
+    table = _formatted(frame).to_markdown(index=False, tablefmt="github", disable_numparse=True)
+    return f"## {title}\n\n{caption}\n\n{table}\n"
 
 
 def latex_escape(text: str) -> str:

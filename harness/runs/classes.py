@@ -20,9 +20,9 @@ from roadtrack.datasets import kitti
 from roadtrack.datasets.boxes import Boxes
 from roadtrack.datasets.classes import KITTI_CLASS_MAP
 from roadtrack.datasets.motfiles import write_results
-from roadtrack.datasets.rules import CLASSWISE_RULES
 from roadtrack.datasets.sequence import Sequence
 from roadtrack.harness.detection.base import Detector
+from roadtrack.harness.scoring.classwise import classwise_rules
 from roadtrack.trackers.agents import AgentType, agent_types_from_classes
 
 
@@ -38,13 +38,12 @@ def dataset_classes(outputs: Boxes, seq: Sequence, detector: Detector) -> Boxes:
     MOT16/17/20 have a class map (their gt's classes give agent types) but are scored for
     pedestrians only, and TrackEval refuses their tracker files with a class above 1: their
     outputs keep -1, as before."""
-    if seq.classes is None or seq.benchmark.upper() not in CLASSWISE_RULES:
+    if classwise_rules(seq) is None:
         return replace(outputs, cls=np.full(len(outputs), -1, np.int64))
     if detector.class_map(seq) is not None:
         return outputs
-    agents = agent_types_from_classes(outputs.cls)
-    lookup = {int(a): seq.classes.class_of_agent(int(a)) for a in AgentType}
-    cls = np.array([lookup[int(a)] for a in agents], np.int64).reshape(-1)
+    lookup = np.array([seq.classes.class_of_agent(int(a)) for a in AgentType], np.int64)
+    cls = lookup[agent_types_from_classes(outputs.cls)]
     cls[outputs.cls < 0] = -1
     return replace(outputs, cls=cls)
 

@@ -36,6 +36,7 @@ from roadtrack.datasets import registry
 from roadtrack.datasets.described import DescriptionError, parse_description
 from roadtrack.datasets.registry import dataset_names
 from roadtrack.datasets.textio import DataError
+from roadtrack.datasets.yamlkeys import key_lines, line_of
 from roadtrack.harness.runs.experiments import Experiment, parse_experiments, parse_tables
 from roadtrack.harness.runs.schema import (
     ConfigError,
@@ -44,8 +45,6 @@ from roadtrack.harness.runs.schema import (
     check_grid,
     duplicate_key_name,
     expect,
-    key_lines,
-    line_of,
     no_unknown,
     tracker_section,
 )

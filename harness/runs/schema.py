@@ -63,39 +63,6 @@ def duplicate_key_name(lines: dict[str, int], error: DuplicateKeyError) -> str:
     return str(error.key)
 
 
-def key_lines(text: str) -> dict[str, int]:
-    """Dotted key -> 1-based line of that key in a YAML text (`a.b`, `a.list.0`)."""
-    lines: dict[str, int] = {}
-
-    def walk(node: yaml.Node, prefix: str) -> None:
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                key = f"{prefix}{k.value}"
-                lines.setdefault(key, k.start_mark.line + 1)
-                walk(v, key + ".")
-        elif isinstance(node, yaml.SequenceNode):
-            for i, v in enumerate(node.value):
-                lines.setdefault(f"{prefix}{i}", v.start_mark.line + 1)
-                walk(v, f"{prefix}{i}.")
-
-    try:
-        root = yaml.compose(text)
-    except yaml.YAMLError:
-        return lines
-    if root is not None:
-        walk(root, "")
-    return lines
-
-
-def line_of(lines: dict[str, int], key: str) -> int | None:
-    """The line of `key`, else of its nearest enclosing key that has one."""
-    while key:
-        if key in lines:
-            return lines[key]
-        key = key.rpartition(".")[0]
-    return None
-
-
 def expect(path: Path, key: str, value: Any, types: tuple[type, ...], what: str) -> Any:
     """`value` if it is one of `types` (a bool is never a number), else a ConfigError."""
     if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
