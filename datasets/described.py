@@ -48,7 +48,7 @@ from .rules import (
 )
 from .sequence import Sequence
 from .textio import DataError, Table, read_table, read_text
-from .yamlkeys import line_of, node_lines
+from .yamlkeys import KeyedError, line_of, node_lines
 
 DESCRIPTION_FILE = "dataset.yaml"  # <root>/<BENCH>/dataset.yaml
 IGNORED_FILE = "ignored.txt"  # <SEQ>/gt/ignored.txt: frame,x,y,w,h; frame 0 is every frame
@@ -65,15 +65,8 @@ BENCHMARK = re.compile(r"^[A-Z][A-Z0-9_-]*$")
 KINDS = ("file", "config")  # beside the data, or inline in a run config
 
 
-class DescriptionError(DataError):
+class DescriptionError(KeyedError):
     """A bad value at the dotted `key` of a description; the reader adds that key's line."""
-
-    def __init__(self, path: str | Path, message: str, key: str = "") -> None:
-        super().__init__(path, message)
-        self.key = key
-
-    def __reduce__(self) -> tuple:
-        return (type(self), (self.path, self.reason, self.key))
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,23 @@ checks (harness/runs/schema.py) share it: datasets never import the harness.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import yaml
+
+from .textio import DataError
+
+
+class KeyedError(DataError):
+    """A bad value under a dotted `key` of a YAML file; the reader adds the key's line
+    (`line_of`). Config errors and dataset-description errors are both of this kind."""
+
+    def __init__(self, path: str | Path, message: str, key: str = "") -> None:
+        super().__init__(path, message)
+        self.key = key
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (self.path, self.reason, self.key))
 
 
 def node_lines(root: yaml.Node | None,

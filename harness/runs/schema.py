@@ -10,21 +10,14 @@ from typing import Any
 
 import yaml
 
-from roadtrack.datasets.textio import DataError
+from roadtrack.datasets.yamlkeys import KeyedError
 from roadtrack.trackers.tracker import TrackerConfig
 
 TRACKER_KEYS = {f.name for f in fields(TrackerConfig)}
 
 
-class ConfigError(DataError):
+class ConfigError(KeyedError):
     """A bad value under a dotted `key`; `load_config` adds the key's line in the file."""
-
-    def __init__(self, path: str | Path, message: str, key: str = "") -> None:
-        super().__init__(path, message)
-        self.key = key
-
-    def __reduce__(self) -> tuple:
-        return (type(self), (self.path, self.reason, self.key))
 
 
 class DuplicateKeyError(yaml.YAMLError):
